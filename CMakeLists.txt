@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.20)
+project(granular_shear VERSION 0.1.0 LANGUAGES CXX)
+
+# The simulator's version enters the pipeline's run hash: bump it whenever a
+# change alters results.
+set(GRANULAR_VERSION "${PROJECT_VERSION}")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
+
+execute_process(
+  COMMAND git describe --always --dirty --tags
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE GRANULAR_GIT_DESCRIBE
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT GRANULAR_GIT_DESCRIBE)
+  set(GRANULAR_GIT_DESCRIBE "unknown")
+endif()
+
+add_library(granular_warnings INTERFACE)
+target_compile_options(granular_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+
+add_library(granular
+  sim/src/config.cpp
+  sim/src/contact_solver.cpp
+  sim/src/neighbor_search.cpp
+  sim/src/observables.cpp
+  sim/src/preparation.cpp
+  sim/src/run_driver.cpp
+  sim/src/run_output.cpp
+  sim/src/simulation.cpp)
+target_include_directories(granular PUBLIC sim/include)
+target_link_libraries(granular
+  PUBLIC Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::TOMLPLUSPLUS granular_warnings)
+target_compile_definitions(granular PRIVATE
+  GRANULAR_VERSION="${GRANULAR_VERSION}"
+  GRANULAR_GIT_DESCRIBE="${GRANULAR_GIT_DESCRIBE}"
+  GRANULAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+# The sweep is the hot loop; -O3 without fast-math keeps results IEEE-exact.
+target_compile_options(granular PRIVATE $<$<CONFIG:Release>:-O3>)
+
+add_executable(granular-shear sim/app/main.cpp)
+target_link_libraries(granular-shear PRIVATE granular CLI11::CLI11 granular_warnings)
+
+add_executable(granular-bench bench/solver_benchmark.cpp)
+target_link_libraries(granular-bench PRIVATE granular granular_warnings)
+
+option(GRANULAR_TESTS "Build the GoogleTest suite" ON)
+if(GRANULAR_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_executable(granular-tests
+    tests/cpp/test_contact_law.cpp
+    tests/cpp/test_two_sphere_contacts.cpp
+    tests/cpp/test_periodic_images.cpp
+    tests/cpp/test_conservation.cpp
+    tests/cpp/test_barostat.cpp
+    tests/cpp/test_config.cpp
+    tests/cpp/test_observables.cpp
+    tests/cpp/test_sheared_packing.cpp)
+  target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)
+  gtest_discover_tests(granular-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()

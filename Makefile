@@ -1,0 +1,80 @@
+# granular-shear: the two user commands are `make figures` and `make test`.
+# Every target starts from `setup`, which makes sure the Debian packages are there.
+
+PROFILE ?= quick
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+# Debian's interpreter: it is the one that sees python3-numpy/scipy/matplotlib.
+PYTHON ?= /usr/bin/python3
+BUILD_DIR ?= build
+BIN := $(BUILD_DIR)/bin/granular-shear
+RESULTS ?= results
+FIG_OUT ?= figures/out
+
+DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
+  nlohmann-json3-dev libcli11-dev libgtest-dev \
+  python3-numpy python3-scipy python3-matplotlib python3-pytest \
+  latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
+  poppler-utils
+
+.PHONY: all setup sim test test-cpp test-python bench simulate analyse figures paper status clean
+
+all: sim
+
+# Installs what is missing when run as root on Debian; elsewhere prints the
+# command to run and stops.
+setup:
+	@missing=""; \
+	for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && [ -f /etc/debian_version ]; then \
+	    echo "setup: installing$$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null || exit 1; \
+	  else \
+	    echo "setup: missing Debian packages. Run:"; \
+	    echo "  sudo apt-get install$$missing"; \
+	    exit 1; \
+	  fi; \
+	fi
+	@test -x $(PYTHON) || { echo "setup: $(PYTHON) not found (set PYTHON=...)"; exit 1; }
+	@$(PYTHON) -c "import numpy, scipy, matplotlib, pytest" || { echo "setup: $(PYTHON) cannot import numpy/scipy/matplotlib/pytest"; exit 1; }
+
+$(BUILD_DIR)/CMakeCache.txt:
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+
+sim: setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+test: sim
+	$(MAKE) --no-print-directory test-cpp test-python
+
+test-cpp:
+	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure
+
+test-python:
+	$(PYTHON) -m pytest -q tests/python
+
+bench: sim
+	$(BUILD_DIR)/bin/granular-bench
+
+simulate: sim
+	$(PYTHON) -m pipeline run --profile $(PROFILE) --jobs $(JOBS) --results $(RESULTS) --binary $(BIN)
+
+status: sim
+	$(PYTHON) -m pipeline status --profile $(PROFILE) --results $(RESULTS) --binary $(BIN)
+
+analyse: simulate
+	$(PYTHON) -m pipeline analyse --profile $(PROFILE) --results $(RESULTS)
+
+figures: analyse
+	$(PYTHON) -m figures --results $(RESULTS) --profile $(PROFILE) --out $(FIG_OUT)
+
+paper: setup
+	$(PYTHON) paper/make_variables.py --values $(FIG_OUT)/values.json --figures $(FIG_OUT) \
+	  --profiles pipeline/profiles --profile $(PROFILE) --results $(RESULTS) --build paper/build
+	cd paper && TEXINPUTS=build//: latexmk -pdf -interaction=nonstopmode -halt-on-error \
+	  -outdir=build reproduction.tex >/dev/null
+
+clean:
+	rm -rf $(BUILD_DIR) paper/build $(FIG_OUT)

@@ -1,0 +1,87 @@
+#pragma once
+// Run configuration: parsed from TOML, validated completely before a run
+// writes anything, and written back out fully resolved (defaults included).
+#include <array>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace granular {
+
+// Thrown for any invalid input; the message is one line naming the problem.
+struct ConfigError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+struct GrainsConfig {
+    int count = 0;
+    double radius_min = 0.0;
+    double radius_max = 0.0;
+    double density = 1.0;
+    long long seed = 1;
+};
+
+struct ContactConfig {
+    double friction = 0.0;
+    std::optional<double> friction_upper;
+    std::optional<double> interface;  // fraction of Ly
+    bool two_materials() const { return friction_upper.has_value(); }
+};
+
+struct BoxConfig {
+    std::array<double, 3> aspect{1.0, 1.0, 1.0};
+};
+
+struct DriveConfig {
+    double pressure = 1.0;
+    std::optional<double> inertia;
+    std::optional<double> shear_rate;
+    double strain = 0.0;
+    std::optional<double> transient;  // default 0.25 * strain
+};
+
+struct NumericsConfig {
+    std::optional<double> dt;
+    double dt_scale = 0.05;
+    double tolerance = 1e-4;
+    int max_sweeps = 500;
+    double barostat_mass = 0.1;
+    double overlap_correction = 0.2;
+    double preparation_time = 100.0;
+};
+
+struct OutputConfig {
+    int layers = 40;
+    double sample_strain = 0.01;
+    double checkpoint_seconds = 120.0;
+};
+
+struct Config {
+    GrainsConfig grains;
+    ContactConfig contact;
+    BoxConfig box;
+    DriveConfig drive;
+    NumericsConfig numerics;
+    OutputConfig output;
+
+    // Derived quantities (all follow from the keys above).
+    double mean_diameter() const { return grains.radius_min + grains.radius_max; }
+    double time_unit() const;       // t0 = d sqrt(rho / p)
+    double shear_rate() const;      // gamma_dot
+    double inertia() const;         // I from gamma_dot
+    double time_step() const;       // resolved dt
+    double transient_strain() const;
+};
+
+// Parse a TOML document (the text of a file) with "section.key=value"
+// overrides applied on top, then validate. `origin` names the source in errors.
+Config parse_config(const std::string& toml_text, const std::string& origin,
+                    const std::vector<std::string>& overrides = {});
+Config load_config_file(const std::string& path,
+                        const std::vector<std::string>& overrides = {});
+
+// Every key with its resolved value, as TOML (what config.toml contains).
+std::string resolved_toml(const Config& config);
+
+}  // namespace granular

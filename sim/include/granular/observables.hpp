@@ -1,0 +1,60 @@
+#pragma once
+// Measured quantities, kept apart from the dynamics: the stress tensor,
+// layer profiles in y and block-averaged error bars.
+#include "granular/contact_solver.hpp"
+#include "granular/grains.hpp"
+#include "granular/sheared_cell.hpp"
+
+#include <vector>
+
+namespace granular {
+
+// Mean x velocity per layer of the current configuration (grain centres
+// binned by y / Ly); used as the streaming velocity for kinetic stresses.
+std::vector<double> layer_mean_vx(const Grains& grains, const ShearedCell& cell, int layers);
+
+// sigma = (1/V) [sum_c b (x) R/dt + sum_i m_i dv_i (x) dv_i], compressive
+// positive; dv = velocity relative to the streaming velocity of the grain's layer.
+Mat3 stress_tensor(const ContactSolver& solver, const Grains& grains, const ShearedCell& cell,
+                   double dt, const std::vector<double>& streaming_vx);
+
+// Volume of a sphere of radius r (centre at 0) between planes y=a and y=b.
+double sphere_slab_volume(double r, double a, double b);
+
+// Time-accumulated per-layer quantities on fractions of Ly.
+class LayerProfile {
+public:
+    explicit LayerProfile(int layers = 1);
+    // Adds one configuration with weight `weight` (e.g. the time step).
+    void accumulate(const Grains& grains, const ShearedCell& cell, const ContactSolver& solver,
+                    double dt, const std::vector<double>& streaming_vx, double weight);
+
+    int layers() const { return layers_; }
+    double total_weight() const { return weight_; }
+
+    struct Row {
+        double y_frac, vx_over_vshear, shear_rate_ratio, phi, tau, syy;
+    };
+    // target_pressure normalises syy; layers with no data give NaN.
+    std::vector<Row> rows(double target_pressure) const;
+
+    // Raw accumulators, for checkpoints.
+    std::vector<double>& raw() { return data_; }
+    double& raw_weight() { return weight_; }
+
+private:
+    int layers_;
+    double weight_ = 0.0;
+    // Per layer: sum m vx/vshear, sum m, solid volume fraction, sxy, syy (each weighted).
+    std::vector<double> data_;
+};
+
+// Error of the mean of a correlated series: the largest standard error over
+// blocking levels with at least `min_blocks` blocks (Flyvbjerg–Petersen).
+struct MeanWithError {
+    double mean = 0.0;
+    double err = 0.0;
+};
+MeanWithError block_average(const std::vector<double>& samples, int min_blocks = 8);
+
+}  // namespace granular

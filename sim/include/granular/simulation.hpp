@@ -1,0 +1,114 @@
+#pragma once
+// The Moreau–Jean time stepper of the sheared cell, and the bookkeeping of a
+// run: preparation, shear, samples, steady-state averages.
+#include "granular/config.hpp"
+#include "granular/contact_solver.hpp"
+#include "granular/grains.hpp"
+#include "granular/neighbor_search.hpp"
+#include "granular/observables.hpp"
+#include "granular/sheared_cell.hpp"
+
+#include <string>
+#include <vector>
+
+namespace granular {
+
+// Per-step record of what the step did.
+struct StepReport {
+    Mat3 stress = Mat3::Zero();
+    int sweeps = 0;
+    double residual = 0.0;
+    int candidates = 0;
+    int contacts = 0;
+    double max_overlap = 0.0;
+    double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
+};
+
+// Options of one step that are not part of the physical state.
+struct StepControl {
+    bool shear = true;            // Lees–Edwards driving on
+    bool barostat = true;         // Ly moves
+    double max_dilation_rate = 0.0;  // |dLy/dt|/Ly cap (0: none); used while preparing
+    bool measure_stress = true;
+};
+
+// One averaging sample (a stretch of sample_strain).
+struct Sample {
+    double t = 0, gamma = 0, Ly = 0, phi = 0;
+    Mat3 stress = Mat3::Zero();
+    double inertia = 0;
+    int contacts = 0;
+    double sweeps = 0, residual = 0, max_overlap = 0;
+};
+
+class Simulation {
+public:
+    explicit Simulation(const Config& config);
+    // For tests: a given set of grains in a given cell.
+    Simulation(const Config& config, Grains grains, ShearedCell cell);
+
+    StepReport step(const StepControl& control);
+
+    // --- run bookkeeping used by the driver ---
+    enum class Phase { Preparation, Shear, Done };
+    // Advances by one step in the current phase, accumulating samples and
+    // profiles; returns true when a sample was completed.
+    bool advance();
+    Phase phase() const { return phase_; }
+    double strain() const { return strain_; }
+    double time() const { return time_; }
+    const Sample& last_sample() const { return samples_.back(); }
+    const std::vector<Sample>& samples() const { return samples_; }
+    const LayerProfile& profile() const { return profile_; }
+
+    const Config& config() const { return config_; }
+    Grains& grains() { return grains_; }
+    const Grains& grains() const { return grains_; }
+    ShearedCell& cell() { return cell_; }
+    const ShearedCell& cell() const { return cell_; }
+    double dt() const { return dt_; }
+    double solid_fraction() const { return grains_.solid_volume() / cell_.volume(); }
+    double max_overlap_seen() const { return max_overlap_seen_; }
+    double total_sweeps() const { return total_sweeps_; }
+    long long steps() const { return steps_; }
+    const ContactSolver& solver() const { return solver_; }
+
+    // Timing totals (seconds) of the parts of a step.
+    double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
+    long long contact_updates = 0;  // rows x sweeps
+
+    // Checkpoint state (binary, same build).
+    void save(std::ostream& out) const;
+    void load(std::istream& in);
+
+private:
+    void finish_sample();
+    double margin() const;
+
+    Config config_;
+    Grains grains_;
+    ShearedCell cell_;
+    NeighborSearch search_;
+    ContactSolver solver_;
+    FrictionField friction_;
+    BarostatState barostat_;
+    std::vector<CandidatePair> pairs_;
+    std::vector<WarmStartEntry> warm_;
+    double dt_ = 0.0;
+    double shear_rate_ = 0.0;
+    double solid_volume_ = 0.0;
+
+    Phase phase_ = Phase::Preparation;
+    long long steps_ = 0;
+    double time_ = 0.0, prep_time_ = 0.0, strain_ = 0.0;
+    double max_overlap_seen_ = 0.0, total_sweeps_ = 0.0;
+
+    // Accumulator of the sample in progress.
+    Sample acc_;
+    int acc_steps_ = 0;
+    double next_sample_strain_ = 0.0;
+    std::vector<Sample> samples_;
+    LayerProfile profile_;
+};
+
+}  // namespace granular

@@ -1,0 +1,171 @@
+#include "granular/run_output.hpp"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#ifndef GRANULAR_VERSION
+#define GRANULAR_VERSION "0.0.0"
+#endif
+#ifndef GRANULAR_GIT_DESCRIBE
+#define GRANULAR_GIT_DESCRIBE "unknown"
+#endif
+#ifndef GRANULAR_BUILD_TYPE
+#define GRANULAR_BUILD_TYPE "unknown"
+#endif
+
+namespace granular {
+namespace {
+
+std::ofstream open_for_writing(const std::string& path) {
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error("cannot write " + path);
+    out.precision(10);
+    return out;
+}
+
+nlohmann::json number_or_null(double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json mean_err(const MeanWithError& m) {
+    return {{"mean", number_or_null(m.mean)}, {"err", number_or_null(m.err)}};
+}
+
+std::vector<Sample> steady_samples(const Simulation& sim) {
+    std::vector<Sample> out;
+    const double transient = sim.config().transient_strain();
+    // A sample counts if it starts after the transient.
+    const double width = sim.config().output.sample_strain;
+    for (const Sample& s : sim.samples())
+        if (s.gamma - width >= transient - 1e-9) out.push_back(s);
+    return out;
+}
+
+std::string host_name() {
+    char buf[256] = {0};
+    if (gethostname(buf, sizeof(buf) - 1) != 0) return "unknown";
+    return buf;
+}
+
+}  // namespace
+
+std::string simulator_version() { return GRANULAR_VERSION; }
+std::string git_describe() { return GRANULAR_GIT_DESCRIBE; }
+std::string build_description() {
+#if defined(__clang__)
+    const std::string compiler = std::string("clang ") + __clang_version__;
+#elif defined(__GNUC__)
+    const std::string compiler = std::string("gcc ") + __VERSION__;
+#else
+    const std::string compiler = "unknown compiler";
+#endif
+    return compiler + ", " + GRANULAR_BUILD_TYPE;
+}
+
+void write_timeseries_csv(const std::string& path, const Simulation& sim) {
+    auto out = open_for_writing(path);
+    out << "t,gamma,Ly,phi,sxx,syy,szz,sxy,sxz,syz,inertia,contacts,sweeps,residual,max_overlap\n";
+    const double d = sim.config().mean_diameter();
+    for (const Sample& s : sim.samples()) {
+        const Mat3& S = s.stress;
+        out << s.t << ',' << s.gamma << ',' << s.Ly << ',' << s.phi << ',' << S(0, 0) << ','
+            << S(1, 1) << ',' << S(2, 2) << ',' << 0.5 * (S(0, 1) + S(1, 0)) << ','
+            << 0.5 * (S(0, 2) + S(2, 0)) << ',' << 0.5 * (S(1, 2) + S(2, 1)) << ',' << s.inertia
+            << ',' << s.contacts << ',' << s.sweeps << ',' << s.residual << ','
+            << s.max_overlap / d << '\n';
+    }
+}
+
+void write_profile_csv(const std::string& path, const Simulation& sim) {
+    auto out = open_for_writing(path);
+    double Ly_mean = 0.0;
+    const auto steady = steady_samples(sim);
+    for (const Sample& s : steady) Ly_mean += s.Ly;
+    Ly_mean = steady.empty() ? sim.cell().Ly : Ly_mean / static_cast<double>(steady.size());
+    const Config& c = sim.config();
+    FrictionField f;
+    f.mu_lower = c.contact.friction;
+    f.mu_upper = c.contact.friction_upper.value_or(c.contact.friction);
+    f.interface_fraction = c.contact.interface.value_or(1.0);
+    out << "y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction\n";
+    for (const auto& r : sim.profile().rows(c.drive.pressure)) {
+        out << r.y_frac * Ly_mean << ',' << r.y_frac << ',' << r.vx_over_vshear << ','
+            << r.shear_rate_ratio << ',' << r.phi << ',' << r.tau << ',' << r.syy << ','
+            << f.at(r.y_frac, 1.0) << '\n';
+    }
+}
+
+void write_snapshot_csv(const std::string& path, const Simulation& sim) {
+    auto out = open_for_writing(path);
+    out << "x,y,z,radius,vx\n";
+    const Grains& g = sim.grains();
+    for (std::size_t i = 0; i < g.size(); ++i)
+        out << g.position[i].x() << ',' << g.position[i].y() << ',' << g.position[i].z() << ','
+            << g.radius[i] << ',' << g.velocity[i].x() << '\n';
+}
+
+void write_summary_json(const std::string& path, const Simulation& sim, const RunInfo& info) {
+    const auto steady = steady_samples(sim);
+    std::vector<double> phi, mu, sxx, szz, syy, Lx, Ly, Lz;
+    for (const Sample& s : steady) {
+        const Mat3& S = s.stress;
+        const double sxy = 0.5 * (S(0, 1) + S(1, 0));
+        phi.push_back(s.phi);
+        syy.push_back(S(1, 1));
+        mu.push_back(-sxy / S(1, 1));
+        sxx.push_back(S(0, 0) / S(1, 1));
+        szz.push_back(S(2, 2) / S(1, 1));
+        Ly.push_back(s.Ly);
+    }
+    const Config& c = sim.config();
+    const MeanWithError syy_m = block_average(syy);
+    const double d = c.mean_diameter();
+    nlohmann::json j;
+    j["phi"] = mean_err(block_average(phi));
+    j["mu_eff"] = mean_err(block_average(mu));
+    j["sxx_syy"] = mean_err(block_average(sxx));
+    j["szz_syy"] = mean_err(block_average(szz));
+    j["syy"] = mean_err(syy_m);
+    j["inertia"] = number_or_null(c.shear_rate() * d * std::sqrt(c.grains.density / syy_m.mean));
+    j["inertia_imposed"] = c.inertia();
+    j["shear_rate"] = c.shear_rate();
+    j["strain"] = sim.strain();
+    j["transient"] = c.transient_strain();
+    j["n_grains"] = c.grains.count;
+    j["n_samples"] = steady.size();
+    j["box"] = {sim.cell().Lx, number_or_null(block_average(Ly).mean), sim.cell().Lz};
+    j["final_box"] = {sim.cell().Lx, sim.cell().Ly, sim.cell().Lz};
+    j["shear_offset"] = sim.cell().shear_offset;
+    j["max_overlap"] = sim.max_overlap_seen() / d;
+    j["mean_sweeps"] = sim.steps() > 0 ? sim.total_sweeps() / static_cast<double>(sim.steps()) : 0.0;
+    j["steps"] = sim.steps();
+    j["dt"] = sim.dt();
+    j["diameter"] = d;
+    j["diameter_definition"] = "mean diameter radius_min + radius_max";
+    j["wall_seconds"] = info.wall_seconds;
+    j["solver_seconds"] = sim.solve_seconds;
+    j["search_seconds"] = sim.search_seconds;
+    j["contact_updates"] = sim.contact_updates;
+    auto out = open_for_writing(path);
+    out << j.dump(2) << '\n';
+}
+
+void write_manifest_json(const std::string& path, const Simulation& sim, const RunInfo& info) {
+    nlohmann::json j;
+    j["simulator"] = "granular-shear";
+    j["version"] = simulator_version();
+    j["git_describe"] = git_describe();
+    j["build"] = build_description();
+    j["seed"] = sim.config().grains.seed;
+    j["host"] = host_name();
+    j["started_at"] = info.started_at;
+    j["wall_seconds"] = info.wall_seconds;
+    auto out = open_for_writing(path);
+    out << j.dump(2) << '\n';
+}
+
+}  // namespace granular

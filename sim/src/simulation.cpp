@@ -1,0 +1,322 @@
+#include "granular/simulation.hpp"
+
+#include "granular/preparation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <istream>
+#include <ostream>
+
+namespace granular {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+FrictionField friction_field(const Config& c) {
+    FrictionField f;
+    f.mu_lower = c.contact.friction;
+    f.mu_upper = c.contact.friction_upper.value_or(c.contact.friction);
+    f.interface_fraction = c.contact.interface.value_or(1.0);
+    return f;
+}
+
+// Image labels refer to the geometry before the step; after the offset wraps
+// and grains are wrapped back into the box, relabel so that warm starting
+// still matches the same physical pair of grains.
+void relabel(std::vector<WarmStartEntry>& warm, const std::vector<WrapCount>& wraps,
+             int offset_wraps) {
+    bool changed = offset_wraps != 0;
+    for (WarmStartEntry& e : warm) {
+        e.image.kx += e.image.ky * offset_wraps;
+        const WrapCount& wi = wraps[e.i];
+        const WrapCount& wj = wraps[e.j];
+        const int dx = wi[0] - wj[0], dy = wi[1] - wj[1], dz = wi[2] - wj[2];
+        if (dx | dy | dz) {
+            e.image.kx += dx;
+            e.image.ky += dy;
+            e.image.kz += dz;
+            changed = true;
+        }
+    }
+    if (changed)
+        std::sort(warm.begin(), warm.end(), [](const WarmStartEntry& a, const WarmStartEntry& b) {
+            return contact_key_less(a.i, a.j, a.image, b.i, b.j, b.image);
+        });
+}
+
+}  // namespace
+
+Simulation::Simulation(const Config& config) : Simulation(config, {}, {}) {
+    InitialState s = random_gas(config_);
+    grains_ = std::move(s.grains);
+    cell_ = s.cell;
+    solid_volume_ = grains_.solid_volume();
+    barostat_.mass = config_.numerics.barostat_mass * grains_.total_mass();
+}
+
+Simulation::Simulation(const Config& config, Grains grains, ShearedCell cell)
+    : config_(config), grains_(std::move(grains)), cell_(cell),
+      friction_(friction_field(config)), profile_(config.output.layers) {
+    dt_ = config_.time_step();
+    shear_rate_ = config_.shear_rate();
+    solid_volume_ = grains_.solid_volume();
+    barostat_.mass = config_.numerics.barostat_mass * std::max(grains_.total_mass(), 1e-300);
+    barostat_.target_pressure = config_.drive.pressure;
+    if (config_.numerics.preparation_time <= 0.0) phase_ = Phase::Shear;
+    next_sample_strain_ = config_.output.sample_strain;
+}
+
+double Simulation::margin() const {
+    // Largest distance any pair can approach within one step, from the
+    // velocities relative to the local streaming flow (with a factor 2 for
+    // the acceleration the step itself may bring).
+    const int layers = 20;
+    const std::vector<double> stream = layer_mean_vx(grains_, cell_, layers);
+    double fluct = 0.0, spin = 0.0, r_max = 0.0;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+        Vec3 dv = grains_.velocity[i];
+        int l = static_cast<int>(std::floor(grains_.position[i].y() / cell_.Ly * layers));
+        l = std::clamp(l, 0, layers - 1);
+        dv.x() -= stream[l];
+        fluct = std::max(fluct, dv.norm());
+        spin = std::max(spin, grains_.spin[i].norm() * grains_.radius[i]);
+        r_max = std::max(r_max, grains_.radius[i]);
+    }
+    const double layer_jump = cell_.v_shear / layers;  // streaming difference of adjacent layers
+    const double v_rel = 2.0 * fluct + 2.0 * spin + 2.0 * layer_jump +
+                         std::abs(cell_.dilation_rate()) * 2.0 * r_max;
+    return std::max(0.01 * config_.grains.radius_min, 2.0 * dt_ * v_rel);
+}
+
+StepReport Simulation::step(const StepControl& control) {
+    StepReport report;
+    auto t_start = Clock::now();
+    const double gap_cutoff = margin();
+    const double r_max = config_.grains.radius_max;
+    cell_.v_shear = control.shear ? 2.0 * shear_rate_ * cell_.Ly : 0.0;
+    search_.find_pairs(cell_, grains_.position, grains_.radius, 2.0 * r_max + gap_cutoff,
+                       gap_cutoff, pairs_);
+    solver_.build(cell_, grains_, pairs_, friction_, dt_, config_.numerics.overlap_correction,
+                  warm_);
+    report.search_seconds = seconds_since(t_start);
+
+    auto t_solve = Clock::now();
+    BarostatState baro = barostat_;
+    baro.enabled = control.barostat;
+    if (!control.barostat) cell_.Ly_rate = 0.0;
+    const SolveStats stats =
+        solver_.solve(cell_, grains_, baro, dt_, config_.numerics.tolerance,
+                      config_.numerics.max_sweeps);
+    report.solve_seconds = seconds_since(t_solve);
+    contact_updates += static_cast<long long>(solver_.rows().size()) * stats.sweeps;
+
+    auto t_other = Clock::now();
+    if (control.max_dilation_rate > 0.0) {
+        const double cap = control.max_dilation_rate * cell_.Ly;
+        cell_.Ly_rate = std::clamp(cell_.Ly_rate, -cap, cap);
+    }
+    // Galilean drift: a uniform velocity changes no relative velocity, but a
+    // drifting mean v_y would bias the kinetic stress and the layer
+    // profiles; keep the centre of mass at rest relative to the centred shear
+    // profile.
+    {
+        Vec3 p = Vec3::Zero();
+        double m_total = 0.0;
+        for (std::size_t i = 0; i < grains_.size(); ++i) {
+            const double m = grains_.mass(i);
+            Vec3 v = grains_.velocity[i];
+            v.x() -= cell_.v_shear * (grains_.position[i].y() / cell_.Ly - 0.5);
+            p += m * v;
+            m_total += m;
+        }
+        const Vec3 drift = p / m_total;
+        for (Vec3& v : grains_.velocity) v -= drift;
+    }
+
+    report.sweeps = stats.sweeps;
+    report.residual = stats.residual;
+    report.candidates = static_cast<int>(solver_.rows().size());
+    report.contacts = solver_.active_contacts();
+    report.max_overlap = solver_.max_overlap();
+    if (control.measure_stress) {
+        const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
+        report.stress = stress_tensor(solver_, grains_, cell_, dt_, stream);
+    }
+    solver_.export_warm_start(warm_);
+
+    // Positions: explicit update with the new velocities (Moreau–Jean with
+    // theta = 1); y follows the box affinely.
+    const double Ly_old = cell_.Ly;
+    const double Ly_new = Ly_old + dt_ * cell_.Ly_rate;
+    const double stretch = Ly_new / Ly_old;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+        Vec3& x = grains_.position[i];
+        x += dt_ * grains_.velocity[i];
+        x.y() *= stretch;
+    }
+    cell_.Ly = Ly_new;
+    const int offset_wraps = cell_.advance_offset(dt_);
+    std::vector<WrapCount> wraps(grains_.size());
+    for (std::size_t i = 0; i < grains_.size(); ++i)
+        wraps[i] = cell_.wrap(grains_.position[i], grains_.velocity[i]);
+    relabel(warm_, wraps, offset_wraps);
+    report.other_seconds = seconds_since(t_other);
+
+    search_seconds += report.search_seconds;
+    solve_seconds += report.solve_seconds;
+    other_seconds += report.other_seconds;
+    ++steps_;
+    time_ += dt_;
+    total_sweeps_ += stats.sweeps;
+    max_overlap_seen_ = std::max(max_overlap_seen_, report.max_overlap);
+    return report;
+}
+
+bool Simulation::advance() {
+    if (phase_ == Phase::Done) return false;
+    if (phase_ == Phase::Preparation) {
+        StepControl c;
+        c.shear = false;
+        c.measure_stress = false;
+        // The gas is compressed by the barostat; capping the compression rate
+        // keeps the piston from hitting the forming packing at high speed.
+        c.max_dilation_rate = 0.02 / config_.time_unit();
+        step(c);
+        prep_time_ += dt_;
+        if (prep_time_ >= config_.numerics.preparation_time * config_.time_unit()) {
+            phase_ = Phase::Shear;
+            // Start shearing from the homogeneous profile (an initial condition
+            // only: from here on the boundary alone drives the flow).
+            const double v_shear = 2.0 * shear_rate_ * cell_.Ly;
+            for (std::size_t i = 0; i < grains_.size(); ++i)
+                grains_.velocity[i].x() = v_shear * (grains_.position[i].y() / cell_.Ly - 0.5);
+            max_overlap_seen_ = 0.0;
+        }
+        return false;
+    }
+    StepControl c;
+    const StepReport r = step(c);
+    strain_ += shear_rate_ * dt_;
+    acc_.stress += r.stress;
+    acc_.phi += solid_volume_ / cell_.volume();
+    acc_.Ly += cell_.Ly;
+    acc_.sweeps += r.sweeps;
+    acc_.residual = std::max(acc_.residual, r.residual);
+    acc_.max_overlap = std::max(acc_.max_overlap, r.max_overlap);
+    acc_.contacts = r.contacts;
+    ++acc_steps_;
+    if (strain_ > config_.transient_strain()) {
+        const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
+        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_);
+    }
+    if (strain_ + 1e-12 >= next_sample_strain_) {
+        finish_sample();
+        next_sample_strain_ += config_.output.sample_strain;
+        if (strain_ + 1e-12 >= config_.drive.strain) phase_ = Phase::Done;
+        return true;
+    }
+    return false;
+}
+
+void Simulation::finish_sample() {
+    const double n = std::max(acc_steps_, 1);
+    Sample s = acc_;
+    s.t = time_;
+    s.gamma = strain_;
+    s.stress /= n;
+    s.phi /= n;
+    s.Ly /= n;
+    s.sweeps /= n;
+    const double syy = s.stress(1, 1);
+    s.inertia = syy > 0.0 ? shear_rate_ * config_.mean_diameter() *
+                                std::sqrt(config_.grains.density / syy)
+                          : std::nan("");
+    samples_.push_back(s);
+    acc_ = Sample{};
+    acc_steps_ = 0;
+}
+
+// ---- checkpoints: raw binary of the full state (same build only) ----
+namespace {
+template <class T>
+void put(std::ostream& o, const T& v) {
+    o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void get(std::istream& i, T& v) {
+    i.read(reinterpret_cast<char*>(&v), sizeof(T));
+}
+template <class T>
+void put_vec(std::ostream& o, const std::vector<T>& v) {
+    const uint64_t n = v.size();
+    put(o, n);
+    o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+void get_vec(std::istream& i, std::vector<T>& v) {
+    uint64_t n = 0;
+    get(i, n);
+    if (n > (1ull << 34)) throw std::runtime_error("checkpoint is corrupt");
+    v.resize(n);
+    i.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+}  // namespace
+
+void Simulation::save(std::ostream& o) const {
+    put(o, cell_);
+    put_vec(o, grains_.position);
+    put_vec(o, grains_.velocity);
+    put_vec(o, grains_.spin);
+    put_vec(o, grains_.radius);
+    put_vec(o, warm_);
+    put(o, phase_);
+    put(o, steps_);
+    put(o, time_);
+    put(o, prep_time_);
+    put(o, strain_);
+    put(o, max_overlap_seen_);
+    put(o, total_sweeps_);
+    put(o, next_sample_strain_);
+    put(o, contact_updates);
+    put(o, search_seconds);
+    put(o, solve_seconds);
+    put(o, other_seconds);
+    put_vec(o, samples_);
+    put_vec(o, const_cast<LayerProfile&>(profile_).raw());
+    put(o, const_cast<LayerProfile&>(profile_).raw_weight());
+}
+
+void Simulation::load(std::istream& in) {
+    get(in, cell_);
+    get_vec(in, grains_.position);
+    get_vec(in, grains_.velocity);
+    get_vec(in, grains_.spin);
+    std::vector<double> radius;
+    get_vec(in, radius);
+    if (radius != grains_.radius) throw std::runtime_error("checkpoint does not match the config");
+    get_vec(in, warm_);
+    get(in, phase_);
+    get(in, steps_);
+    get(in, time_);
+    get(in, prep_time_);
+    get(in, strain_);
+    get(in, max_overlap_seen_);
+    get(in, total_sweeps_);
+    get(in, next_sample_strain_);
+    get(in, contact_updates);
+    get(in, search_seconds);
+    get(in, solve_seconds);
+    get(in, other_seconds);
+    get_vec(in, samples_);
+    get_vec(in, profile_.raw());
+    get(in, profile_.raw_weight());
+    if (!in) throw std::runtime_error("checkpoint is truncated");
+    acc_ = Sample{};
+    acc_steps_ = 0;
+}
+
+}  // namespace granular

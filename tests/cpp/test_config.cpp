@@ -1,0 +1,75 @@
+// Config parsing: every mistake is one clear message, before anything runs.
+#include "granular/config.hpp"
+
+#include <gtest/gtest.h>
+
+using granular::Config;
+using granular::ConfigError;
+using granular::parse_config;
+
+namespace {
+const char* kValid =
+    "[grains]\ncount = 100\nradius_min = 1.0\nradius_max = 1.3\n"
+    "[contact]\nfriction = 0.2\n[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 10\n";
+
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+    try {
+        parse_config(text, "run.toml", sets);
+    } catch (const ConfigError& e) {
+        return e.what();
+    }
+    return "";
+}
+}  // namespace
+
+TEST(Config, ValidConfigResolvesDefaultsAndDerivedValues) {
+    const Config c = parse_config(kValid, "run.toml");
+    EXPECT_EQ(c.grains.count, 100);
+    EXPECT_DOUBLE_EQ(c.mean_diameter(), 2.3);
+    EXPECT_DOUBLE_EQ(c.transient_strain(), 2.5);
+    EXPECT_NEAR(c.inertia(), 5e-3, 1e-15);
+    EXPECT_NEAR(c.shear_rate(), 5e-3 / 2.3, 1e-15);  // t0 = d sqrt(rho/p) = 2.3
+    EXPECT_NEAR(c.time_step(), 0.05 * 2.3, 1e-15);
+    EXPECT_EQ(c.output.layers, 40);
+}
+
+TEST(Config, ResolvedTomlParsesBackToTheSameConfig) {
+    const Config c = parse_config(kValid, "run.toml");
+    const Config again = parse_config(granular::resolved_toml(c), "config.toml");
+    EXPECT_EQ(granular::resolved_toml(again), granular::resolved_toml(c));
+}
+
+TEST(Config, OverridesUseTomlSyntax) {
+    const Config c = parse_config(kValid, "run.toml",
+                                  {"drive.inertia=1e-3", "box.aspect=[1, 3, 1]", "output.layers=12"});
+    EXPECT_NEAR(c.inertia(), 1e-3, 1e-15);
+    EXPECT_DOUBLE_EQ(c.box.aspect[1], 3.0);
+    EXPECT_EQ(c.output.layers, 12);
+}
+
+TEST(Config, RejectsBadInputWithOneLineMessages) {
+    const std::string v = kValid;
+    EXPECT_NE(error_of(v + "[grains]\n").find("malformed TOML"), std::string::npos);
+    EXPECT_NE(error_of(v + "[output]\nlayer = 3\n").find("unknown key 'output.layer'"),
+              std::string::npos);
+    EXPECT_NE(error_of(v + "[extras]\na = 1\n").find("unknown section [extras]"), std::string::npos);
+    EXPECT_NE(error_of(v, {"grains.radius_min=-1"}).find("radius_min must be > 0"), std::string::npos);
+    EXPECT_NE(error_of(v, {"contact.friction=11"}).find("friction must be in [0, 10]"),
+              std::string::npos);
+    EXPECT_NE(error_of(v, {"contact.friction=-0.1"}).find("friction must be in"), std::string::npos);
+    EXPECT_NE(error_of(v, {"drive.shear_rate=1"}).find("exactly one of"), std::string::npos);
+    EXPECT_NE(error_of(v, {"grains.count=\"many\""}).find("count must be an integer"),
+              std::string::npos);
+    EXPECT_NE(error_of(v, {"drive.transient=20"}).find("transient"), std::string::npos);
+    EXPECT_NE(error_of(v, {"contact.friction_upper=0.5"}).find("given together"), std::string::npos);
+    EXPECT_NE(error_of(v, {"contact.friction_upper=0.5", "contact.interface=1.5"}).find("(0, 1)"),
+              std::string::npos);
+    EXPECT_NE(error_of(v, {"box.aspect=[1, 2]"}).find("aspect"), std::string::npos);
+    EXPECT_NE(error_of(v, {"nodot=3"}).find("expected section.key=value"), std::string::npos);
+    EXPECT_NE(error_of("[grains]\nradius_min = 1\n").find("count is required"), std::string::npos);
+    for (const std::string& msg : {error_of(v + "[grains]\n"), error_of(v, {"drive.strain=0"})}) {
+        EXPECT_FALSE(msg.empty());
+        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+        EXPECT_EQ(msg.rfind("run.toml", 0), 0u) << msg;  // names its source
+    }
+}

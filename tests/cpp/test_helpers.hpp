@@ -1,0 +1,32 @@
+#pragma once
+// Shared set-ups for the simulator tests: tiny hand-made configurations.
+#include "granular/config.hpp"
+#include "granular/simulation.hpp"
+
+#include <string>
+
+namespace granular::testing {
+
+// A minimal valid config; `extra` is appended TOML (e.g. "[numerics]\ndt = 0.01").
+inline Config make_config(const std::string& extra = "", int count = 2, double friction = 0.5) {
+    std::string text = "[grains]\ncount = " + std::to_string(count) +
+                       "\nradius_min = 1.0\n[contact]\nfriction = " + std::to_string(friction) +
+                       "\n[drive]\nshear_rate = 0.01\nstrain = 1.0\n" + extra;
+    return parse_config(text, "test");
+}
+
+inline ShearedCell cube(double L) {
+    ShearedCell c;
+    c.Lx = c.Ly = c.Lz = L;
+    return c;
+}
+
+// One step with a fixed box and no Lees–Edwards driving.
+inline StepControl frozen_box() {
+    StepControl s;
+    s.shear = false;
+    s.barostat = false;
+    return s;
+}
+
+}  // namespace granular::testing

@@ -1,0 +1,60 @@
+// Measurement helpers against exact answers.
+#include "granular/observables.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace granular;
+
+TEST(Observables, SphereSlabVolumesAddUpToTheSphere) {
+    const double r = 1.3, pi = 3.14159265358979323846;
+    double total = 0.0;
+    for (int q = -5; q < 5; ++q) total += sphere_slab_volume(r, 0.37 * q - 0.1, 0.37 * (q + 1) - 0.1);
+    EXPECT_NEAR(total, 4.0 / 3.0 * pi * r * r * r, 1e-12);
+    EXPECT_NEAR(sphere_slab_volume(r, 0.0, 5.0), 2.0 / 3.0 * pi * r * r * r, 1e-12);  // hemisphere
+    EXPECT_EQ(sphere_slab_volume(r, 2.0, 3.0), 0.0);
+}
+
+TEST(Observables, BlockAverageOfIndependentSamples) {
+    std::mt19937 rng(1);
+    std::normal_distribution<double> g(2.0, 0.5);
+    std::vector<double> x(4096);
+    for (double& v : x) v = g(rng);
+    const MeanWithError m = block_average(x);
+    EXPECT_NEAR(m.mean, 2.0, 4 * 0.5 / 64.0);
+    EXPECT_NEAR(m.err, 0.5 / 64.0, 0.5 * 0.5 / 64.0);
+}
+
+TEST(Observables, BlockAverageSeesCorrelations) {
+    // Each value repeated 64 times: the honest error is 8x the naive one.
+    std::mt19937 rng(2);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<double> x;
+    for (int b = 0; b < 128; ++b) {
+        const double v = g(rng);
+        for (int k = 0; k < 64; ++k) x.push_back(v);
+    }
+    const MeanWithError m = block_average(x);
+    EXPECT_GT(m.err, 0.6 / std::sqrt(128.0));
+}
+
+TEST(Observables, LinearVelocityProfileGivesUnitShearRateRatio) {
+    ShearedCell cell;
+    cell.Lx = cell.Lz = 10.0;
+    cell.Ly = 20.0;
+    cell.v_shear = 0.8;
+    Grains g;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < 4000; ++i) {
+        g.add(Vec3(10 * u(rng), 20 * u(rng), 10 * u(rng)), 0.3);
+        g.velocity.back().x() = cell.v_shear * (g.position.back().y() / cell.Ly - 0.5);
+    }
+    ContactSolver none;
+    LayerProfile p(10);
+    const std::vector<double> stream(10, 0.0);
+    p.accumulate(g, cell, none, 0.1, stream, 1.0);
+    for (const auto& row : p.rows(1.0)) EXPECT_NEAR(row.shear_rate_ratio, 1.0, 0.05);
+}

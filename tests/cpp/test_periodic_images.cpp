@@ -1,0 +1,148 @@
+// Contacts across every periodic face and across the Lees–Edwards boundary.
+#include "test_helpers.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace granular;
+using granular::testing::cube;
+using granular::testing::frozen_box;
+using granular::testing::make_config;
+
+namespace {
+const Config& cfg() {
+    static const Config c =
+        make_config("[numerics]\ndt = 0.1\ntolerance = 1e-12\nmax_sweeps = 100\n", 2, 0.5);
+    return c;
+}
+
+std::vector<CandidatePair> pairs_of(const Grains& g, const ShearedCell& cell) {
+    NeighborSearch search;
+    std::vector<CandidatePair> pairs;
+    search.find_pairs(cell, g.position, g.radius, 2.2, 0.2, pairs);
+    return pairs;
+}
+}  // namespace
+
+class AcrossFace : public ::testing::TestWithParam<int> {};
+
+TEST_P(AcrossFace, PairIsFoundWithTheRightImageAndBranch) {
+    const int axis = GetParam();
+    Grains g;
+    Vec3 a(10.0, 10.0, 10.0), b(10.0, 10.0, 10.0);
+    a[axis] = 1.0;
+    b[axis] = 20.0 - 1.05;  // 2.05 apart through the face
+    g.add(a, 1.0);
+    g.add(b, 1.0);
+    const ShearedCell cell = cube(20.0);
+    const auto pairs = pairs_of(g, cell);
+    ASSERT_EQ(pairs.size(), 1u);
+    const Vec3 d = cell.branch(g.position[0], g.position[1], pairs[0].image);
+    EXPECT_NEAR(d.norm(), 2.05, 1e-12);
+    EXPECT_NEAR(d[axis], 2.05, 1e-12);  // from j's image to i: +axis
+    const int k[3] = {pairs[0].image.kx, pairs[0].image.ky, pairs[0].image.kz};
+    EXPECT_EQ(k[axis], -1);  // j's image one box length below
+}
+
+TEST_P(AcrossFace, ApproachAcrossTheFaceIsStoppedAtContact) {
+    const int axis = GetParam();
+    Grains g;
+    Vec3 a(10.0, 10.0, 10.0), b(10.0, 10.0, 10.0);
+    a[axis] = 1.0;
+    b[axis] = 20.0 - 1.05;
+    g.add(a, 1.0);
+    g.add(b, 1.0);
+    g.velocity[1][axis] = 1.0;  // moving towards the face, i.e. towards grain 0's image
+    Simulation s(cfg(), g, cube(20.0));
+    s.step(frozen_box());
+    const auto& cell = s.cell();
+    const Grains& after = s.grains();
+    const ImageShift k = cell.nearest_image(after.position[0], after.position[1]);
+    EXPECT_NEAR(cell.branch(after.position[0], after.position[1], k).norm(), 2.0, 1e-12);
+}
+
+INSTANTIATE_TEST_SUITE_P(XYZ, AcrossFace, ::testing::Values(0, 1, 2));
+
+TEST(LeesEdwards, PairAcrossTheBoundaryUsesTheShiftedImage) {
+    ShearedCell cell = cube(20.0);
+    cell.shear_offset = 3.0;
+    Grains g;
+    g.add(Vec3(8.0, 18.9, 10.0), 1.0);  // near the top
+    g.add(Vec3(5.0, 0.95, 10.0), 1.0);  // near the bottom: its upper image is at x + 3
+    const auto pairs = pairs_of(g, cell);
+    ASSERT_EQ(pairs.size(), 1u);
+    EXPECT_EQ(pairs[0].image.ky, 1);
+    const Vec3 d = cell.branch(g.position[0], g.position[1], pairs[0].image);
+    EXPECT_NEAR(d.x(), 0.0, 1e-12);
+    EXPECT_NEAR(d.y(), -2.05, 1e-12);
+    // Without the offset the bottom grain would be 3 away in x: no contact.
+    cell.shear_offset = 0.0;
+    EXPECT_TRUE(pairs_of(g, cell).empty());
+}
+
+TEST(LeesEdwards, ImageMovesWithTheShearVelocity) {
+    // Top grain moving at +v/2, bottom at -v/2: across the boundary they are at
+    // rest relative to each other, so a head-on approach makes no friction.
+    auto run = [](double bottom_vx_fraction) {
+        ShearedCell cell = cube(20.0);
+        cell.shear_offset = 3.0;
+        Grains g;
+        g.add(Vec3(8.0, 18.95, 10.0), 1.0);
+        g.add(Vec3(5.0, 0.95, 10.0), 1.0);
+        const double v_shear = 2.0 * cfg().shear_rate() * 20.0;
+        g.velocity[0] = Vec3(0.5 * v_shear, 0.5, 0.0);  // towards the boundary
+        g.velocity[1] = Vec3(bottom_vx_fraction * v_shear, 0.0, 0.0);
+        Simulation s(cfg(), g, cell);
+        StepControl c;
+        c.barostat = false;
+        s.step(c);
+        return s.solver().rows().at(0).impulse;
+    };
+    const Vec3 matched = run(-0.5);
+    EXPECT_GT(std::abs(matched.y()), 0.0);
+    EXPECT_NEAR(matched.x(), 0.0, 1e-12);
+    // Bottom grain at rest: its image moves at +v_shear, faster than the top
+    // grain, so friction pushes the top grain (i) forward in x.
+    const Vec3 dragged = run(0.0);
+    EXPECT_GT(dragged.x(), 0.0);
+}
+
+TEST(LeesEdwards, CrossingGrainReentersWithShiftedPositionAndVelocity) {
+    ShearedCell cell = cube(20.0);
+    cell.shear_offset = 3.0;
+    cell.v_shear = 0.4;
+    Vec3 x(5.0, 20.1, 10.0), v(0.3, 0.1, 0.0);
+    const WrapCount w = cell.wrap(x, v);
+    EXPECT_NEAR(x.y(), 0.1, 1e-12);
+    EXPECT_NEAR(x.x(), 2.0, 1e-12);
+    EXPECT_NEAR(v.x(), -0.1, 1e-12);
+    EXPECT_EQ(w[1], -1);
+    Vec3 x2(1.0, -0.1, 10.0), v2(0.0, 0.0, 0.0);
+    cell.wrap(x2, v2);
+    EXPECT_NEAR(x2.y(), 19.9, 1e-12);
+    EXPECT_NEAR(x2.x(), 4.0, 1e-12);
+    EXPECT_NEAR(v2.x(), 0.4, 1e-12);
+}
+
+TEST(LeesEdwards, ContactPersistsWhenAGrainCrossesTheBoundary) {
+    // A resting contact straddling y = Ly; one grain crosses during the step.
+    // The next step must find the same impulse (warm start matched by pair and
+    // relabelled image), so it converges in one sweep.
+    ShearedCell cell = cube(20.0);
+    Grains g;
+    g.add(Vec3(10.0, 19.999, 10.0), 1.0);
+    g.add(Vec3(10.0, 19.999 - 2.0, 10.0), 1.0);
+    g.velocity[0] = Vec3(0.0, 0.02, 0.0);   // crosses the top this step
+    g.velocity[1] = Vec3(0.0, 0.03, 0.0);  // pushes it
+    // A free grain far away balances the momentum, so that drift removal
+    // leaves the pair's motion alone.
+    g.add(Vec3(3.0, 8.0, 3.0), 1.0);
+    g.velocity[2] = Vec3(0.0, -0.05, 0.0);
+    Config c = make_config("[numerics]\ndt = 0.1\ntolerance = 1e-10\nmax_sweeps = 100\n", 3, 0.5);
+    Simulation s(c, g, cell);
+    s.step(frozen_box());
+    ASSERT_LT(s.grains().position[0].y(), 1.0);  // wrapped to the bottom
+    s.step(frozen_box());
+    const auto rows = s.solver().rows();
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0].image.ky, -1);
+}
