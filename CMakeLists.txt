@@ -73,4 +73,7 @@ if(GRANULAR_TESTS)
     tests/cpp/test_sheared_packing.cpp)
   target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)
   gtest_discover_tests(granular-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  add_test(NAME cli_end_to_end
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cpp/cli_test.sh $<TARGET_FILE:granular-shear>)
+  set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)
 endif()

@@ -44,7 +44,7 @@ struct DriveConfig {
 struct NumericsConfig {
     std::optional<double> dt;
     double dt_scale = 0.05;
-    double tolerance = 1e-4;
+    double tolerance = 1e-3;
     int max_sweeps = 500;
     double barostat_mass = 0.1;
     double overlap_correction = 0.2;

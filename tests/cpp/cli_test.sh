@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# End-to-end checks of the granular-shear command line: bad input fails with
+# one line and writes nothing; an interrupted run resumes to exactly the
+# result of an uninterrupted one.
+set -u
+bin="$1"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+cat > "$work/run.toml" <<'TOML'
+[grains]
+count = 120
+radius_min = 1.0
+radius_max = 1.3
+seed = 4
+[contact]
+friction = 0.3
+[drive]
+inertia = 2e-2
+strain = 0.8
+transient = 0.2
+[numerics]
+preparation_time = 20
+[output]
+layers = 8
+sample_strain = 0.02
+checkpoint_seconds = 0.2
+TOML
+
+# --- bad input: exit 2, one line on stderr, nothing written ---
+expect_error() {  # expect_error <pattern> <args...>
+  local pattern="$1"; shift
+  "$bin" "$@" > "$work/stdout" 2> "$work/stderr"; local rc=$?
+  [ $rc -eq 2 ] || fail "exit $rc (want 2) for: $*"
+  [ "$(wc -l < "$work/stderr")" -eq 1 ] || fail "not one line for: $* -> $(cat "$work/stderr")"
+  grep -q -- "$pattern" "$work/stderr" || fail "message lacks '$pattern': $(cat "$work/stderr")"
+  [ ! -e "$work/out" ] && [ ! -e "$work/out.partial" ] || fail "output written for: $*"
+}
+expect_error "cannot open" --config "$work/missing.toml" --out "$work/out"
+expect_error "unknown key 'drive.speed'" --config "$work/run.toml" --out "$work/out" --set drive.speed=1
+expect_error "radius_min must be > 0" --config "$work/run.toml" --out "$work/out" --set grains.radius_min=-1
+expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" --set contact.friction=12
+expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
+expect_error "out" --config "$work/run.toml"
+"$bin" --version | grep -q "granular-shear" || fail "--version"
+"$bin" --help | grep -q -- "--resume" || fail "--help"
+
+# --- reference run, uninterrupted ---
+"$bin" --config "$work/run.toml" --out "$work/ref" --quiet || fail "reference run failed"
+for f in summary.json timeseries.csv profile.csv config.toml manifest.json snapshot.csv; do
+  [ -s "$work/ref/$f" ] || fail "missing $f"
+done
+[ ! -e "$work/ref/checkpoint.bin" ] || fail "checkpoint left in a finished run"
+# refuses to overwrite a finished run
+"$bin" --config "$work/run.toml" --out "$work/ref" --quiet 2>/dev/null && fail "overwrote a finished run"
+
+# --- interrupted run, then --resume ---
+"$bin" --config "$work/run.toml" --out "$work/cut" --quiet &
+pid=$!
+sleep 1.5
+kill -TERM $pid
+wait $pid; rc=$?
+if [ $rc -eq 3 ]; then
+  [ -s "$work/cut.partial/checkpoint.bin" ] || fail "no checkpoint after stop"
+  [ ! -e "$work/cut" ] || fail "stopped run looks finished"
+  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --set drive.strain=0.9 2>/dev/null \
+    && fail "resume without --resume accepted"
+  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume --set drive.strain=0.9 2>/dev/null \
+    && fail "resume with a changed config accepted"
+  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume || fail "resume failed"
+else
+  echo "note: run finished (rc=$rc) before the signal; resume not exercised"
+  exit 1
+fi
+# Identical physics: every averaged number the same as without the stop.
+strip() { grep -v -E '"(wall_seconds|solver_seconds|search_seconds)"' "$1"; }
+diff <(strip "$work/ref/summary.json") <(strip "$work/cut/summary.json") || fail "resumed summary differs"
+cmp -s "$work/ref/profile.csv" "$work/cut/profile.csv" || fail "resumed profile differs"
+echo "cli_test: all checks passed"
