@@ -71,10 +71,8 @@ figures: analyse
 	$(PYTHON) -m figures --results $(RESULTS) --profile $(PROFILE) --out $(FIG_OUT)
 
 paper: setup
-	$(PYTHON) paper/make_variables.py --values $(FIG_OUT)/values.json --figures $(FIG_OUT) \
+	$(PYTHON) paper/build_paper.py --values $(FIG_OUT)/values.json --figures $(FIG_OUT) \
 	  --profiles pipeline/profiles --profile $(PROFILE) --results $(RESULTS) --build paper/build
-	cd paper && TEXINPUTS=build//: latexmk -pdf -interaction=nonstopmode -halt-on-error \
-	  -outdir=build reproduction.tex >/dev/null
 
 clean:
 	rm -rf $(BUILD_DIR) paper/build $(FIG_OUT)

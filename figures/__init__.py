@@ -1,0 +1,23 @@
+"""Figures of the reproduction of T. Unger, *Collective rheology in quasi
+static shear flow of granular media*.
+
+``/usr/bin/python3 -m figures --results R --profile P --out figures/out``
+reads ``R/P/tables/``, fits the two-material profiles, writes
+``figNN_<name>.{pdf,png}`` for the paper's eleven figures and
+``values.json`` (every number the write-up quotes).  One module per figure,
+each with ``NAME`` and ``plot(ctx, out_dir)``.
+"""
+
+FIGURES = (
+    "fig01_shear_cell",
+    "fig02_solid_fraction_vs_inertia",
+    "fig03_effective_friction_vs_inertia",
+    "fig04_normal_stress_vs_inertia",
+    "fig05_solid_fraction_vs_friction",
+    "fig06_effective_friction_vs_friction",
+    "fig07_normal_stress_vs_friction",
+    "fig08_schematic_profiles",
+    "fig09_shear_profile_AC",
+    "fig10_shear_profile_AB",
+    "fig11_solid_fraction_profile",
+)

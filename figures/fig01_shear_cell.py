@@ -1,0 +1,127 @@
+"""Fig. 1: the Lees–Edwards shear cell, drawn from a real configuration.
+
+A cut through the final snapshot at z = Lz/2 (each sphere as the circle it
+makes in that plane), the simulation box (solid), its periodic images in x
+and the Lees–Edwards images above and below, shifted by ±δx (dashed), and
+the relative velocities ±v_shear of the images above and below.  Grains are
+coloured by v_x/v_shear, images by the velocity they carry (v_x ± v_shear),
+faded.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.collections import EllipseCollection
+from matplotlib.colors import Normalize
+from matplotlib.patches import Rectangle
+
+from .common import Context, new_figure, save
+
+NAME = "fig01_shear_cell"
+
+
+def _v_shear(meta, x_y, vx, Ly):
+    """v_shear from snapshot.json if recorded, else from the mean gradient
+    of v_x over the box (exact for homogeneous shear)."""
+    for key in ("v_shear", "shear_velocity"):
+        if key in meta and meta[key]:
+            return abs(float(meta[key])), "recorded"
+    ok = np.isfinite(x_y) & np.isfinite(vx)
+    if ok.sum() >= 3 and np.ptp(x_y[ok]) > 0:
+        slope = np.polyfit(x_y[ok], vx[ok], 1)[0]
+        if slope != 0 and math.isfinite(slope):
+            return abs(slope * Ly), "estimated"
+    return math.nan, "unknown"
+
+
+def plot(ctx: Context, out_dir):
+    snap = ctx.tables.snapshot
+    meta = ctx.tables.snapshot_meta
+    Lx, Ly, Lz = (float(v) for v in meta["final_box"][:3])
+    delta = float(meta.get("shear_offset", 0.0) or 0.0) % Lx
+    x = np.mod(snap.get("x"), Lx)
+    y = np.mod(snap.get("y"), Ly)
+    z = snap.get("z")
+    r = snap.get("radius")
+    vx = snap.get("vx", 0.0)
+    vx = np.where(np.isfinite(vx), vx, 0.0)
+
+    v_sh, v_src = _v_shear(meta, y, vx, Ly)
+    has_v = math.isfinite(v_sh) and v_sh > 0
+    vnorm = vx / v_sh if has_v else np.zeros_like(vx)
+    vnorm = vnorm - np.mean(vnorm)  # the box frame: mean flow at rest
+
+    # section of each sphere by the plane z = Lz/2 (minimum image in z)
+    dz = np.mod(z, Lz) - 0.5 * Lz
+    cut = np.isfinite(dz) & np.isfinite(r) & (np.abs(dz) < r)
+    rc = np.sqrt(np.maximum(r[cut] ** 2 - dz[cut] ** 2, 0.0))
+    xc, yc, vc = x[cut], y[cut], vnorm[cut]
+
+    wx, wy = 0.42 * Lx, min(0.42 * Ly, 0.6 * Lx)
+    xlim = (-wx, Lx + wx)
+    ylim = (-wy, Ly + wy)
+    aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    fig = new_figure(height_ratio=min(max(aspect * 0.86, 0.7), 1.6))
+    ax = fig.add_subplot(111)
+    norm = Normalize(-1.0, 1.0)
+    cmap = "coolwarm"
+
+    for iy in (-1, 0, 1):
+        for ix in (-2, -1, 0, 1, 2):
+            sx = ix * Lx + iy * delta
+            sy = iy * Ly
+            px, py = xc + sx, yc + sy
+            pad = rc
+            vis = ((px + pad > xlim[0]) & (px - pad < xlim[1]) &
+                   (py + pad > ylim[0]) & (py - pad < ylim[1]))
+            if not vis.any():
+                continue
+            central = ix == 0 and iy == 0
+            coll = EllipseCollection(2 * rc[vis], 2 * rc[vis], np.zeros(vis.sum()),
+                                     units="xy", offsets=np.column_stack([px[vis], py[vis]]),
+                                     offset_transform=ax.transData, cmap=cmap, norm=norm,
+                                     edgecolors="0.2" if central else "0.55",
+                                     linewidths=0.15, alpha=1.0 if central else 0.4,
+                                     zorder=2 if central else 1)
+            coll.set_array(vc[vis] + iy * (1.0 if has_v else 0.0))
+            ax.add_collection(coll)
+            box_ls = "-" if central else (0, (4, 2))
+            ax.add_patch(Rectangle((sx, sy), Lx, Ly, fill=False,
+                                   lw=1.1 if central else 0.6,
+                                   ls=box_ls, ec="k" if central else "0.3",
+                                   zorder=4 if central else 3))
+
+    # relative motion of the Lees–Edwards images
+    bbox = dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)
+    for iy, sign, label in ((1, 1, r"$+v_\mathrm{shear}$"), (-1, -1, r"$-v_\mathrm{shear}$")):
+        yy = Ly + 0.55 * wy if iy > 0 else -0.55 * wy
+        x0 = 0.5 * Lx - sign * 0.22 * Lx
+        ax.annotate("", xy=(x0 + sign * 0.44 * Lx, yy), xytext=(x0, yy),
+                    arrowprops=dict(arrowstyle="-|>", lw=1.4, color="k",
+                                    mutation_scale=9), zorder=6)
+        x_end = x0 + sign * 0.44 * Lx
+        ax.text(x_end + sign * 0.03 * Lx, yy, label, ha="left" if sign > 0 else "right",
+                va="center", zorder=6, bbox=bbox)
+    # the accumulated Lees–Edwards offset δx at the upper boundary
+    if delta > 0.02 * Lx:
+        yd = Ly + 0.12 * wy
+        ax.annotate("", xy=(delta, yd), xytext=(0.0, yd),
+                    arrowprops=dict(arrowstyle="<->", lw=0.8, color="k",
+                                    shrinkA=0, shrinkB=0), zorder=6)
+        ax.text(0.5 * delta, yd + 0.05 * wy, r"$\delta x$", ha="center", va="bottom",
+                zorder=6, bbox=bbox)
+
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x$")
+    ax.set_ylabel(r"$y$")
+    ax.tick_params(top=False, right=False)
+    if has_v:
+        sm = ax.collections[0]
+        cb = fig.colorbar(sm, ax=ax, shrink=0.75, pad=0.02, aspect=25)
+        cb.set_label(r"$v_x/v_\mathrm{shear}$")
+        cb.solids.set_alpha(1.0)
+        ctx.notes.append(f"fig01: v_shear {v_src}")
+    return save(fig, out_dir, NAME)

@@ -1,0 +1,75 @@
+"""Fig. 5: solid fraction Φ against the contact friction μ; circles:
+polydisperse, squares: monodisperse runs of the friction sweep.  Crosses:
+the I → 0 extrapolations of critical.json (monodisperse materials, and the
+polydisperse inertia sweep), for comparison.
+
+``plot_vs_friction`` is shared with Fig. 6.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .common import (COLOR, LABEL, LEGEND_LOCS, Context, errorbar, finite,
+                     legend_clear_of, mean_err, new_figure, save)
+
+NAME = "fig05_solid_fraction_vs_friction"
+
+
+def dispersity_tables(table):
+    disp = np.char.strip(table["dispersity"].astype(str))
+    return {d: table.where(disp == d).sorted_by("friction") for d in ("poly", "mono")}
+
+
+def inertia_label(tab):
+    I = tab.get("inertia")
+    I = I[np.isfinite(I)]
+    if I.size == 0:
+        return ""
+    m = float(np.median(I))
+    mant, exp = f"{m:.1e}".split("e")
+    return rf", $I={mant}\times10^{{{int(exp)}}}$"
+
+
+def crit_points(ctx: Context, key):
+    """(friction, mean, err, dispersity) of the I → 0 extrapolations."""
+    out = []
+    crit = ctx.tables.critical
+    for k, entry in crit.get("materials", {}).items():
+        m, e = mean_err(entry.get(key))
+        mu = entry.get("friction", k)
+        if finite(m) and finite(mu):
+            out.append((float(mu), m, e, entry.get("dispersity", "mono")))
+    sweep = crit.get("inertia_sweep", {})
+    m, e = mean_err(sweep.get(key))
+    if finite(m) and finite(sweep.get("friction")):
+        out.append((float(sweep["friction"]), m, e, sweep.get("dispersity", "poly")))
+    return out
+
+
+def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc):
+    groups = dispersity_tables(ctx.tables.friction)
+    fig = new_figure()
+    ax = fig.add_subplot(111)
+    for d, marker, label in (("poly", "o", "polydisperse"), ("mono", "s", "monodisperse")):
+        tab = groups[d]
+        errorbar(ax, tab.get("friction"), tab.get(column), tab.err(column),
+                 marker=marker, color=COLOR[d], markerfacecolor="white",
+                 markersize=4.5 if marker == "o" else 4,
+                 label=label + inertia_label(tab), zorder=3)
+    pts = crit_points(ctx, crit_key)
+    labelled = set()
+    for mu, m, e, d in pts:
+        errorbar(ax, np.array([mu]), np.array([m]), np.array([e]),
+                 marker="+" if d == "mono" else "x", markersize=6,
+                 markeredgewidth=1.0, color="k", zorder=5,
+                 label=None if d in labelled else rf"$I\to0$ fit, {d}")
+        labelled.add(d)
+    ax.set_xlabel(LABEL["friction"])
+    ax.set_ylabel(ylabel)
+    legend_clear_of(ax, locs=[legend_loc] + [l for l in LEGEND_LOCS if l != legend_loc])
+    return fig
+
+
+def plot(ctx: Context, out_dir):
+    fig = plot_vs_friction(ctx, "phi", "phi_crit", LABEL["phi"], "upper right")
+    return save(fig, out_dir, NAME)

@@ -1,0 +1,52 @@
+"""Fig. 11: local solid fraction Φ(y) of system A, the interface as a double
+vertical line, and dashed horizontal lines at the critical solid fraction
+Φ_crit of each material (homogeneous shear, I → 0; critical.json).  Open
+symbols: layers next to an interface."""
+from __future__ import annotations
+
+import numpy as np
+
+from .common import (COLOR, LABEL, Context, errorbar, finite, fmt_mu,
+                     interface_line, material, mean_err, new_figure, save)
+
+NAME = "fig11_solid_fraction_profile"
+
+
+def plot(ctx: Context, out_dir, system="A"):
+    prof = ctx.tables.profiles[system]
+    fit = ctx.fits[system]
+    row = ctx.tables.system(system)
+    y, phi, err = prof.get("y"), prof.get("phi"), prof.err("phi")
+    fig = new_figure(height_ratio=0.84)
+    ax = fig.add_subplot(111)
+    colors = {"lo": COLOR["poly"], "up": COLOR["mono"]}
+    vals = list(phi[np.isfinite(phi)])
+    for side, region, mu in (("lo", fit.lower, row["friction"]),
+                             ("up", ~fit.lower, row["friction_upper"])):
+        c = colors[side]
+        m_used = region & fit.used
+        m_skip = region & ~fit.used
+        label = rf"{'lower' if side == 'lo' else 'upper'} material, $\mu={fmt_mu(mu)}$"
+        errorbar(ax, y[m_used], phi[m_used], err[m_used], marker="o", color=c,
+                 label=label, zorder=3)
+        errorbar(ax, y[m_skip], phi[m_skip], err[m_skip], marker="o", color=c,
+                 markerfacecolor="white", zorder=3)
+        entry = material(ctx.tables.critical, mu)
+        pc, pe = mean_err(entry.get("phi_crit")) if entry else (np.nan, np.nan)
+        if finite(pc):
+            ax.axhline(pc, color=c, ls="--", lw=0.9, zorder=1,
+                       label=rf"$\Phi_\mathrm{{crit}}(\mu={fmt_mu(mu)})$")
+            if finite(pe) and pe > 0:
+                ax.axhspan(pc - pe, pc + pe, color=c, alpha=0.12, lw=0, zorder=0)
+            vals.append(pc)
+    ax.set_xlim(0.0, fit.Ly)
+    if vals:
+        lo, hi = min(vals), max(vals)
+        pad = 0.12 * (hi - lo if hi > lo else 0.01)
+        ax.set_ylim(lo - pad, hi + pad)
+    interface_line(ax, fit.y_int)
+    ax.set_xlabel(LABEL["y"])
+    ax.set_ylabel(LABEL["phi_y"])
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, fontsize=7,
+              columnspacing=1.0)
+    return save(fig, out_dir, NAME)

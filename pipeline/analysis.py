@@ -1,0 +1,243 @@
+"""Turn finished runs into tidy tables and the I -> 0 critical values.
+
+Writes into ``<results>/<profile>/tables/``:
+  inertia.csv, friction.csv, critical_runs.csv, systems.csv   one row per run
+  profile_<system>.csv      each two-material system's layer profile
+  snapshot.csv, snapshot.json   one inertia-series configuration (figure 1)
+  critical.json             Φ_crit, μ_crit, ... per material, from linear fits
+  provenance.json           profile, simulator version and the runs used
+Only the runs the profile asks for (same config, same simulator version) are
+read, so stale folders lying around can never leak into a table.
+"""
+import csv
+import json
+import math
+import pathlib
+import shutil
+
+from . import cache, runsets
+from .extrapolate import FitError, fit_line, select_small_x
+
+MEASURED_WITH_ERRORS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
+MEASURED_SCALARS = ("inertia", "shear_rate", "dt", "diameter", "max_overlap",
+                    "mean_sweeps", "n_samples", "wall_seconds")
+BOX_COLUMNS = ("Lx", "Ly", "Lz")
+
+INPUT_COLUMNS = {
+    "inertia": ("kind", "dispersity", "friction", "density", "pressure", "dt_scale",
+                "n_grains", "strain", "inertia_target", "seed"),
+    "friction": ("dispersity", "friction", "dt_scale", "n_grains", "strain",
+                 "inertia_target", "seed"),
+    "critical": ("dispersity", "friction", "dt_scale", "n_grains", "strain",
+                 "inertia_target", "seed"),
+    "systems": ("system", "dispersity", "friction", "friction_upper", "interface", "aspect",
+                "dt_scale", "n_grains", "strain", "inertia_target", "seed"),
+}
+TABLE_NAMES = {"inertia": "inertia.csv", "friction": "friction.csv",
+               "critical": "critical_runs.csv", "systems": "systems.csv"}
+ROW_ORDER = {
+    "inertia": lambda row: (row["kind"] != "series", row["inertia_target"]),
+    "friction": lambda row: (row["dispersity"], row["friction"]),
+    "critical": lambda row: (row["friction"], row["inertia_target"]),
+    "systems": lambda row: row["system"],
+}
+# critical.json: output name -> summary observable
+CRITICAL_VALUES = {"phi_crit": "phi", "mu_crit": "mu_eff",
+                   "sxx_syy_crit": "sxx_syy", "szz_syy_crit": "szz_syy"}
+SLOPE_NAMES = {"phi": "slope_phi", "mu_eff": "slope_mu",
+               "sxx_syy": "slope_sxx_syy", "szz_syy": "slope_szz_syy"}
+
+
+class AnalysisError(RuntimeError):
+    pass
+
+
+def summary_columns():
+    columns = []
+    for name in MEASURED_WITH_ERRORS:
+        columns += [name, f"{name}_err"]
+    return columns + list(MEASURED_SCALARS) + list(BOX_COLUMNS)
+
+
+def summary_values(summary):
+    """Flatten summary.json into table columns (missing values become blank)."""
+    values = {}
+    for name in MEASURED_WITH_ERRORS:
+        entry = summary.get(name, {})
+        values[name] = entry.get("mean") if isinstance(entry, dict) else entry
+        values[f"{name}_err"] = entry.get("err") if isinstance(entry, dict) else None
+    for name in MEASURED_SCALARS:
+        entry = summary.get(name)
+        values[name] = entry.get("mean") if isinstance(entry, dict) else entry
+    box = summary.get("box") or [None, None, None]
+    values.update(zip(BOX_COLUMNS, box))
+    return values
+
+
+def _format_cell(value):
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ""
+    return str(value)
+
+
+def write_csv(path, columns, rows):
+    with open(path, "w", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow([_format_cell(row.get(column)) for column in columns])
+
+
+def collect(profile, version, results_root, allow_missing=False):
+    """[(run, paths, summary)] of the profile's finished runs."""
+    finished, missing = [], []
+    for run in runsets.expand(profile):
+        paths = cache.run_paths(results_root, profile.name, run, version)
+        if cache.state_of(paths) != cache.DONE:
+            missing.append(f"{run.set_name}/{run.label}")
+            continue
+        summary = json.loads((paths.final / "summary.json").read_text())
+        finished.append((run, paths, summary))
+    if missing and not allow_missing:
+        shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
+        raise AnalysisError(f"{len(missing)} run(s) of profile {profile.name} not done "
+                            f"({shown}); run `pipeline run --profile {profile.name}` first")
+    return finished, missing
+
+
+def run_rows(finished, set_name, profile_root):
+    rows = []
+    for run, paths, summary in finished:
+        if run.set_name != set_name:
+            continue
+        row = {column: run.inputs.get(column) for column in INPUT_COLUMNS[set_name]}
+        row["run_dir"] = str(paths.final.relative_to(profile_root))
+        row.update(summary_values(summary))
+        rows.append(row)
+    rows.sort(key=ROW_ORDER[set_name])
+    return rows
+
+
+def critical_entry(rows, fit_settings):
+    """Intercepts and slopes of the small-I fits for one material's rows.
+
+    Points are chosen by their *target* I (what the profile and fit_I_max
+    name) but fitted at the *measured* I.
+    """
+    targets = [row["inertia_target"] for row in rows]
+    measured = [row["inertia"] if row["inertia"] is not None else row["inertia_target"]
+                for row in rows]
+    chosen = select_small_x(targets, fit_settings.get("fit_I_max"),
+                            fit_settings.get("fit_points"))
+    entry = {}
+    for output, observable in CRITICAL_VALUES.items():
+        x = [measured[i] for i in chosen]
+        y = [rows[i][observable] for i in chosen]
+        err = [rows[i][f"{observable}_err"] for i in chosen]
+        if any(v is None for v in y):
+            raise FitError(f"{observable} missing in a summary")
+        fit = fit_line(x, y, None if any(e is None for e in err) else err)
+        entry[output] = fit.intercept_dict()
+        entry[SLOPE_NAMES[observable]] = fit.slope_dict()
+    entry["n_fit_points"] = len(chosen)
+    entry["fit_I_max"] = max(targets[i] for i in chosen)
+    entry["fit_inertia"] = sorted(measured[i] for i in chosen)
+    return entry
+
+
+def critical_values(rows_by_set, analysis_settings, warnings):
+    result = {"materials": {}, "inertia_sweep": None}
+    by_material = {}
+    for row in rows_by_set["critical"]:
+        by_material.setdefault(row["friction"], []).append(row)
+    for friction in sorted(by_material):
+        rows = by_material[friction]
+        try:
+            entry = critical_entry(rows, analysis_settings["critical"])
+        except FitError as error:
+            warnings.append(f"critical fit for friction {friction:g} skipped: {error}")
+            continue
+        result["materials"][f"{friction:g}"] = {
+            "friction": friction, "dispersity": rows[0]["dispersity"], **entry}
+    series = [row for row in rows_by_set["inertia"] if row["kind"] == "series"]
+    if series:
+        try:
+            entry = critical_entry(series, analysis_settings["inertia_sweep"])
+            result["inertia_sweep"] = {"friction": series[0]["friction"],
+                                       "dispersity": series[0]["dispersity"], **entry}
+        except FitError as error:
+            warnings.append(f"critical fit for the inertia sweep skipped: {error}")
+    return result
+
+
+def choose_snapshot_run(finished, wanted_inertia):
+    """The inertia-series run nearest to `wanted_inertia` (default: the smallest I)."""
+    series = [(run, paths, summary) for run, paths, summary in finished
+              if run.set_name == "inertia" and run.inputs["kind"] == "series"]
+    if not series:
+        return None
+    if wanted_inertia is None:
+        return min(series, key=lambda item: item[0].inputs["inertia_target"])
+    return min(series, key=lambda item: abs(math.log(item[0].inputs["inertia_target"]
+                                                     / wanted_inertia)))
+
+
+def write_snapshot(tables, chosen, profile_root):
+    run, paths, summary = chosen
+    shutil.copyfile(paths.final / "snapshot.csv", tables / "snapshot.csv")
+    grains = run.config["grains"]
+    final_box = summary.get("final_box")
+    shear_rate = summary.get("shear_rate")
+    # README: v_shear = 2 γ̇ Ly, the velocity of the Lees-Edwards image above.
+    v_shear = 2.0 * shear_rate * final_box[1] if final_box and shear_rate else None
+    info = {"final_box": final_box, "shear_offset": summary.get("shear_offset"),
+            "v_shear": v_shear, "shear_rate": shear_rate, "box": summary.get("box"), "run_dir": str(paths.final.relative_to(profile_root)),
+            "label": run.label, "inertia_target": run.inputs["inertia_target"],
+            "friction": run.inputs["friction"], "n_grains": grains["count"],
+            "radius_min": grains["radius_min"], "radius_max": grains["radius_max"]}
+    (tables / "snapshot.json").write_text(json.dumps(info, indent=2) + "\n")
+
+
+def write_json(path, value):
+    path.write_text(json.dumps(value, indent=2, sort_keys=True) + "\n")
+
+
+def analyse(profile, version, results_root, allow_missing=False):
+    """Write every table; returns (tables folder, list of warning lines)."""
+    profile_root = pathlib.Path(results_root) / profile.name
+    finished, missing = collect(profile, version, results_root, allow_missing)
+    warnings = [f"{len(missing)} run(s) not done, left out of the tables"] if missing else []
+    tables = profile_root / "tables"
+    tables.mkdir(parents=True, exist_ok=True)
+
+    rows_by_set = {}
+    for set_name, file_name in TABLE_NAMES.items():
+        rows = run_rows(finished, set_name, profile_root)
+        rows_by_set[set_name] = rows
+        columns = list(INPUT_COLUMNS[set_name]) + ["run_dir"] + summary_columns()
+        write_csv(tables / file_name, columns, rows)
+
+    for run, paths, _ in finished:
+        if run.set_name == "systems":
+            shutil.copyfile(paths.final / "profile.csv",
+                            tables / f"profile_{run.inputs['system']}.csv")
+
+    chosen = choose_snapshot_run(finished, profile.analysis.get("snapshot_inertia"))
+    if chosen is not None:
+        write_snapshot(tables, chosen, profile_root)
+    else:
+        warnings.append("no inertia-series run finished: no snapshot for figure 1")
+
+    write_json(tables / "critical.json",
+               critical_values(rows_by_set, profile.analysis, warnings))
+    write_json(tables / "provenance.json", {
+        "profile": profile.name,
+        "profile_file": profile.path.name,
+        "simulator_version": version,
+        "runs": sorted(str(paths.final.relative_to(profile_root))
+                       for _, paths, _ in finished),
+        "missing_runs": len(missing),
+    })
+    return tables, warnings

@@ -1,0 +1,143 @@
+"""The simulator's config keys (README, "Config keys") and their value types.
+
+The pipeline checks every simulator key a profile mentions against this table
+so that a typo fails at once with the profile's name in the message, instead
+of after a sweep of runs has been started.  Values are also coerced to the
+declared type: ``friction = 0`` in a profile and ``friction = 0.0`` must give
+the same run hash, and the simulator must receive a float where it wants one.
+"""
+
+FLOAT = "float"
+INT = "int"
+VECTOR3 = "vector3"
+
+KEY_TYPES = {
+    "grains": {
+        "count": INT,
+        "radius_min": FLOAT,
+        "radius_max": FLOAT,
+        "density": FLOAT,
+        "seed": INT,
+    },
+    "contact": {
+        "friction": FLOAT,
+        "friction_upper": FLOAT,
+        "interface": FLOAT,
+    },
+    "box": {
+        "aspect": VECTOR3,
+    },
+    "drive": {
+        "pressure": FLOAT,
+        "inertia": FLOAT,
+        "shear_rate": FLOAT,
+        "strain": FLOAT,
+        "transient": FLOAT,
+    },
+    "numerics": {
+        "dt": FLOAT,
+        "dt_scale": FLOAT,
+        "tolerance": FLOAT,
+        "max_sweeps": INT,
+        "barostat_mass": FLOAT,
+        "overlap_correction": FLOAT,
+        "preparation_time": FLOAT,
+    },
+    "output": {
+        "layers": INT,
+        "sample_strain": FLOAT,
+        "checkpoint_seconds": FLOAT,
+    },
+}
+
+# Simulator defaults the pipeline needs for its own estimates (cost, ETA);
+# they never enter a config file, so a changed default cannot go unnoticed:
+# the simulator version is part of every run hash.
+DEFAULT_DT_SCALE = 0.05
+DEFAULT_PREPARATION_TIME = 100.0
+MAX_STRAIN_PER_STEP = 1e-3
+
+
+class SimConfigError(ValueError):
+    """A simulator key or value that the simulator would reject."""
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def coerce_value(section, key, value):
+    """Return `value` as the type the simulator expects for section.key."""
+    kind = KEY_TYPES[section][key]
+    name = f"{section}.{key}"
+    if kind == INT:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SimConfigError(f"{name} must be an integer, got {value!r}")
+        return int(value)
+    if kind == FLOAT:
+        if not _is_number(value):
+            raise SimConfigError(f"{name} must be a number, got {value!r}")
+        return float(value)
+    if not (isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))):
+        raise SimConfigError(f"{name} must be a list of 3 numbers, got {value!r}")
+    return [float(v) for v in value]
+
+
+def normalise_config(config):
+    """Check every key of a nested {section: {key: value}} config; coerce values."""
+    result = {}
+    for section, table in config.items():
+        if section not in KEY_TYPES:
+            raise SimConfigError(f"unknown simulator section [{section}]")
+        if not isinstance(table, dict):
+            raise SimConfigError(f"simulator section [{section}] must be a table")
+        for key, value in table.items():
+            if key not in KEY_TYPES[section]:
+                raise SimConfigError(f"unknown simulator key {section}.{key}")
+            result.setdefault(section, {})[key] = coerce_value(section, key, value)
+    return result
+
+
+def merge_configs(*configs):
+    """Merge nested configs; later ones win key by key."""
+    merged = {}
+    for config in configs:
+        for section, table in config.items():
+            merged.setdefault(section, {}).update(table)
+    return merged
+
+
+def estimated_step_counts(config):
+    """(preparation steps, shear steps) of a run, from the README's dt rule.
+
+    Only an estimate for scheduling and ETAs: with dt = dt_scale·t0 and
+    I = γ̇·t0, a shear step advances the strain by I·dt_scale (at most
+    MAX_STRAIN_PER_STEP); preparation lasts preparation_time·t0.
+    """
+    numerics = config.get("numerics", {})
+    drive = config["drive"]
+    dt_scale = numerics.get("dt_scale", DEFAULT_DT_SCALE)
+    preparation = numerics.get("preparation_time", DEFAULT_PREPARATION_TIME)
+    inertia = drive.get("inertia")
+    if "dt" in numerics or inertia is None:
+        # Explicit dt or shear rate: convert through t0 = d sqrt(rho/p).
+        grains = config["grains"]
+        diameter = grains["radius_min"] + grains.get("radius_max", grains["radius_min"])
+        t0 = diameter * (grains.get("density", 1.0) / drive.get("pressure", 1.0)) ** 0.5
+        if inertia is None:
+            inertia = drive["shear_rate"] * t0
+        if "dt" in numerics:
+            dt_scale = numerics["dt"] / t0
+    strain_per_step = min(inertia * dt_scale, MAX_STRAIN_PER_STEP)
+    return preparation / dt_scale, drive["strain"] / strain_per_step
+
+
+def estimated_cost(config):
+    """Grain-steps: proportional to the CPU time of a run."""
+    return config["grains"]["count"] * sum(estimated_step_counts(config))
+
+
+def preparation_share(config):
+    """Estimated fraction of a run's work spent before shearing starts."""
+    preparation, shear = estimated_step_counts(config)
+    return preparation / (preparation + shear)
