@@ -53,7 +53,7 @@ test-cpp:
 	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure
 
 test-python:
-	$(PYTHON) -m pytest -q tests/python
+	GRANULAR_SMOKE_RESULTS=$(BUILD_DIR)/smoke-results $(PYTHON) -m pytest -q tests/python
 
 bench: sim
 	$(BUILD_DIR)/bin/granular-bench
@@ -65,7 +65,7 @@ status: sim
 	$(PYTHON) -m pipeline status --profile $(PROFILE) --results $(RESULTS) --binary $(BIN)
 
 analyse: simulate
-	$(PYTHON) -m pipeline analyse --profile $(PROFILE) --results $(RESULTS)
+	$(PYTHON) -m pipeline analyse --profile $(PROFILE) --results $(RESULTS) --binary $(BIN)
 
 figures: analyse
 	$(PYTHON) -m figures --results $(RESULTS) --profile $(PROFILE) --out $(FIG_OUT)

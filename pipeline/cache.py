@@ -108,7 +108,7 @@ def state_of(paths):
 
 STATE_REASONS = {
     DONE: "summary.json present",
-    MISSING: "never run with this config and simulator version",
+    MISSING: "not run yet with this config and simulator version",
     PARTIAL: "interrupted; resumes from checkpoint.bin",
     PARTIAL_RESTART: "interrupted before its first checkpoint; starts afresh",
     INCOMPLETE: "folder without summary.json; will be removed and rerun",

@@ -33,22 +33,30 @@ def round_significant(value, digits=3):
     return float(f"{value:.{digits}g}")
 
 
-def shuffled_log_grid(low, high, n, rng):
-    """n values log-evenly spaced over [low, high] (both ends included), shuffled.
+def log_grid(low, high, n):
+    """n values log-evenly spaced over [low, high], both ends included (exactly).
 
     A grid instead of independent log-uniform draws guarantees that the values
     really span the whole range (the paper's "factors over 1000" for ρ and p,
-    50 for Δt), whatever the seed; shuffling each parameter on its own makes
-    the combinations random.
+    50 for Δt), whatever the seed; the randomness is in how the grids of the
+    different parameters are combined.
     """
     if n == 1:
-        values = [round_significant(math.sqrt(low * high))]
-    else:
-        # The ends stay exact: rounding must not shrink the span.
-        inner = [round_significant(low * (high / low) ** (k / (n - 1))) for k in range(1, n - 1)]
-        values = [low] + inner + [high]
-    rng.shuffle(values)
-    return values
+        return [round_significant(math.sqrt(low * high))]
+    inner = [round_significant(low * (high / low) ** (k / (n - 1))) for k in range(1, n - 1)]
+    return [low] + inner + [high]
+
+
+def shuffled_log_grid(low, high, n, rng, avoid=None):
+    """log_grid in random order; with `avoid` (an earlier order) no position
+    repeats its grid index, so e.g. ρ and p are never drawn from the same step
+    of their grids (which for equal ranges would mean ρ/p = 1, t0 unchanged)."""
+    order = list(range(n))
+    rng.shuffle(order)
+    while avoid is not None and n > 1 and any(a == b for a, b in zip(order, avoid)):
+        rng.shuffle(order)
+    grid = log_grid(low, high, n)
+    return [grid[k] for k in order], order
 
 
 def per_run(value, n):
@@ -116,10 +124,10 @@ def inertia_runs(profile):
     n = combos["count"]
     rng = random.Random(combos["rng_seed"])
     # Draw in a fixed order so that a profile always yields the same combos.
-    inertias = shuffled_log_grid(*combos["inertia_range"], n, rng)
-    densities = shuffled_log_grid(*combos["density_range"], n, rng)
-    pressures = shuffled_log_grid(*combos["pressure_range"], n, rng)
-    dt_scales = shuffled_log_grid(*combos["dt_scale_range"], n, rng)
+    inertias, _ = shuffled_log_grid(*combos["inertia_range"], n, rng)
+    densities, density_order = shuffled_log_grid(*combos["density_range"], n, rng)
+    pressures, _ = shuffled_log_grid(*combos["pressure_range"], n, rng, avoid=density_order)
+    dt_scales, _ = shuffled_log_grid(*combos["dt_scale_range"], n, rng)
     low, high = min(series["inertia"]), max(series["inertia"])
     for i, (inertia, rho, p, dt_scale) in enumerate(zip(inertias, densities, pressures, dt_scales)):
         if not low <= inertia <= high:

@@ -24,10 +24,11 @@ int main(int argc, char** argv) {
                  "Lees-Edwards shear cell at constant normal stress"};
     std::string config_path, out_dir;
     std::vector<std::string> overrides;
-    bool resume = false, quiet = false;
+    bool resume = false, quiet = false, print_config = false;
     app.add_option("--config", config_path, "run configuration (TOML)")->required();
-    app.add_option("--out", out_dir, "output folder (written as DIR.partial, renamed when complete)")
-        ->required();
+    app.add_option("--out", out_dir, "output folder (written as DIR.partial, renamed when complete)");
+    app.add_flag("--print-config", print_config,
+                 "validate the config, print it fully resolved (every default) and exit");
     app.add_option("--set", overrides, "override one key: section.key=value (TOML value)");
     app.add_flag("--resume", resume, "continue an interrupted run from DIR.partial/checkpoint.bin");
     app.add_flag("--quiet", quiet, "no progress line on stderr");
@@ -48,6 +49,15 @@ int main(int argc, char** argv) {
         config = granular::load_config_file(config_path, overrides);
     } catch (const granular::ConfigError& e) {
         std::cerr << "granular-shear: " << e.what() << '\n';
+        return 2;
+    }
+
+    if (print_config) {
+        std::cout << granular::resolved_toml(config);
+        return 0;
+    }
+    if (out_dir.empty()) {
+        std::cerr << "granular-shear: --out is required (see --help)\n";
         return 2;
     }
 

@@ -127,6 +127,7 @@ int run_simulation(const Config& config, const RunOptions& options) {
     const double strain_at_start = sim.strain();
     const double prep_total = config.numerics.preparation_time * config.time_unit();
 
+    try {
     while (sim.phase() != Simulation::Phase::Done) {
         const bool sample_done = sim.advance();
         const bool safe_point = sample_done || sim.phase() == Simulation::Phase::Preparation;
@@ -163,6 +164,10 @@ int run_simulation(const Config& config, const RunOptions& options) {
             }
             std::cerr << line << std::flush;
         }
+    }
+    } catch (...) {
+        if (!options.quiet) std::cerr << '\n';  // end the progress line before the error
+        throw;
     }
 
     RunInfo info;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <stdexcept>
 
@@ -53,7 +54,20 @@ std::string host_name() {
 
 }  // namespace
 
-std::string simulator_version() { return GRANULAR_VERSION; }
+std::string simulator_version() {
+    // The release number plus a fingerprint of every default value: a change
+    // of a default changes results, so it must change the version that the
+    // pipeline's run cache hashes.
+    const Config reference = parse_config(
+        "[grains]\ncount = 2\nradius_min = 1\n[contact]\nfriction = 0\n"
+        "[drive]\ninertia = 1\nstrain = 1\n",
+        "defaults");
+    uint32_t h = 2166136261u;  // FNV-1a
+    for (unsigned char ch : resolved_toml(reference)) h = (h ^ ch) * 16777619u;
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "%08x", h);
+    return std::string(GRANULAR_VERSION) + "+d" + buf;
+}
 std::string git_describe() { return GRANULAR_GIT_DESCRIBE; }
 std::string build_description() {
 #if defined(__clang__)

@@ -54,6 +54,16 @@ Simulation::Simulation(const Config& config) : Simulation(config, {}, {}) {
     InitialState s = random_gas(config_);
     grains_ = std::move(s.grains);
     cell_ = s.cell;
+    // The cell list needs three interaction ranges per box length; check the
+    // dense box (Ly at solid fraction 0.66) now, before any output is written.
+    const double Ly_dense = cell_.Ly * 0.3 / 0.66;
+    const double shortest = std::min({cell_.Lx, cell_.Lz, Ly_dense});
+    const double needed = 3.0 * (2.0 * config_.grains.radius_max + 0.05 * config_.grains.radius_min);
+    if (shortest < needed)
+        throw ConfigError("box too small: " + std::to_string(config_.grains.count) +
+                          " grains give a shortest box length of about " +
+                          std::to_string(shortest) + ", the neighbour search needs " +
+                          std::to_string(needed) + "; use more grains or another box.aspect");
     solid_volume_ = grains_.solid_volume();
     barostat_.mass = config_.numerics.barostat_mass * grains_.total_mass();
 }
@@ -95,8 +105,12 @@ double Simulation::margin() const {
 StepReport Simulation::step(const StepControl& control) {
     StepReport report;
     auto t_start = Clock::now();
-    const double gap_cutoff = margin();
     const double r_max = config_.grains.radius_max;
+    // The cutoff may not exceed what three cells per box length allow; a
+    // capped margin can only miss a contact for one step (seen as overlap).
+    const double shortest = std::min({cell_.Lx, cell_.Ly, cell_.Lz});
+    const double gap_cutoff =
+        std::max(0.0, std::min(margin(), shortest / 3.0 * (1.0 - 1e-9) - 2.0 * r_max));
     cell_.v_shear = control.shear ? 2.0 * shear_rate_ * cell_.Ly : 0.0;
     search_.find_pairs(cell_, grains_.position, grains_.radius, 2.0 * r_max + gap_cutoff,
                        gap_cutoff, pairs_);

@@ -42,7 +42,8 @@ expect_error "unknown key 'drive.speed'" --config "$work/run.toml" --out "$work/
 expect_error "radius_min must be > 0" --config "$work/run.toml" --out "$work/out" --set grains.radius_min=-1
 expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" --set contact.friction=12
 expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
-expect_error "out" --config "$work/run.toml"
+expect_error "--out is required" --config "$work/run.toml"
+expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20
 "$bin" --version | grep -q "granular-shear" || fail "--version"
 "$bin" --help | grep -q -- "--resume" || fail "--help"
 

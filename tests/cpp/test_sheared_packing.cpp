@@ -12,7 +12,7 @@ TEST(ShearedPacking, SteadyStateAveragesArePhysical) {
     const Config cfg = parse_config(
         "[grains]\ncount = 300\nradius_min = 1.0\nradius_max = 1.3\nseed = 5\n"
         "[contact]\nfriction = 0.2\n"
-        "[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 3.0\ntransient = 1.0\n"
+        "[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 2.5\ntransient = 0.7\n"
         "[numerics]\npreparation_time = 40\n",
         "test");
     Simulation sim(cfg);

@@ -160,7 +160,7 @@ def simulate(config, out, resume, quiet):
         with open(record, "a") as stream:
             stream.write(f"{final.name} {'resume' if resume else 'fresh'} {start_sample}\n")
 
-    drive, grains, output = config["drive"], config["grains"], config["output"]
+    drive, output = config["drive"], config["output"]
     strain = drive["strain"]
     n_samples = max(1, round(strain / output["sample_strain"]))
     inertia = inertia_of(config)

@@ -65,9 +65,10 @@ def test_random_combinations_span_the_papers_factors(name):
     for run in combos:
         assert min(series_inertia) <= run.config["drive"]["inertia"] <= max(series_inertia)
         assert run.config["contact"]["friction"] == 0.2
-    # Combinations, not a diagonal: density and pressure are not in lockstep.
-    order = sorted(range(len(combos)), key=densities.__getitem__)
-    assert [pressures[i] for i in order] != sorted(pressures)
+    # Combinations, not a diagonal: ρ/p (hence the time unit t0) varies too.
+    ratios = [rho / p for rho, p in zip(densities, pressures)]
+    assert all(ratio != 1.0 for ratio in ratios)
+    assert max(ratios) / min(ratios) > 10
 
 
 def test_random_combinations_are_reproducible_and_seeded(smoke_copy):
@@ -159,8 +160,10 @@ def test_hash_depends_on_config_and_version_only():
 
 def test_shuffled_log_grid_includes_both_ends():
     import random
-    values = runsets.shuffled_log_grid(0.02, 50.0, 6, random.Random(1))
+    values, order = runsets.shuffled_log_grid(0.02, 50.0, 6, random.Random(1))
     assert min(values) == 0.02 and max(values) == 50.0 and len(set(values)) == 6
+    _, other = runsets.shuffled_log_grid(0.02, 50.0, 6, random.Random(1), avoid=order)
+    assert all(a != b for a, b in zip(order, other))
 
 
 # --- bad input --------------------------------------------------------------
