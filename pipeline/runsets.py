@@ -127,7 +127,13 @@ def inertia_runs(profile):
     inertias, _ = shuffled_log_grid(*combos["inertia_range"], n, rng)
     densities, density_order = shuffled_log_grid(*combos["density_range"], n, rng)
     pressures, _ = shuffled_log_grid(*combos["pressure_range"], n, rng, avoid=density_order)
-    dt_scales, _ = shuffled_log_grid(*combos["dt_scale_range"], n, rng)
+    # Not shuffled: the smallest time steps go with the largest I, so that the
+    # 50x range of dt does not put 1/(I dt) steps per strain on one run.
+    dt_grid = log_grid(*combos["dt_scale_range"], n)
+    by_inertia = sorted(range(n), key=lambda k: inertias[k], reverse=True)
+    dt_scales = [0.0] * n
+    for rank, k in enumerate(by_inertia):
+        dt_scales[k] = dt_grid[rank]
     low, high = min(series["inertia"]), max(series["inertia"])
     for i, (inertia, rho, p, dt_scale) in enumerate(zip(inertias, densities, pressures, dt_scales)):
         if not low <= inertia <= high:
