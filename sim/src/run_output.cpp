@@ -101,10 +101,7 @@ void write_profile_csv(const std::string& path, const Simulation& sim) {
     for (const Sample& s : steady) Ly_mean += s.Ly;
     Ly_mean = steady.empty() ? sim.cell().Ly : Ly_mean / static_cast<double>(steady.size());
     const Config& c = sim.config();
-    FrictionField f;
-    f.mu_lower = c.contact.friction;
-    f.mu_upper = c.contact.friction_upper.value_or(c.contact.friction);
-    f.interface_fraction = c.contact.interface.value_or(1.0);
+    const FrictionField f = friction_field(c);
     out << "y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction\n";
     for (const auto& r : sim.profile().rows(c.drive.pressure)) {
         out << r.y_frac * Ly_mean << ',' << r.y_frac << ',' << r.vx_over_vshear << ','

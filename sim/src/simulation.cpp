@@ -16,14 +16,6 @@ double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-FrictionField friction_field(const Config& c) {
-    FrictionField f;
-    f.mu_lower = c.contact.friction;
-    f.mu_upper = c.contact.friction_upper.value_or(c.contact.friction);
-    f.interface_fraction = c.contact.interface.value_or(1.0);
-    return f;
-}
-
 // Image labels refer to the geometry before the step; after the offset wraps
 // and grains are wrapped back into the box, relabel so that warm starting
 // still matches the same physical pair of grains.
@@ -49,6 +41,14 @@ void relabel(std::vector<WarmStartEntry>& warm, const std::vector<WrapCount>& wr
 }
 
 }  // namespace
+
+FrictionField friction_field(const Config& c) {
+    FrictionField f;
+    f.mu_lower = c.contact.friction;
+    f.mu_upper = c.contact.friction_upper.value_or(c.contact.friction);
+    f.interface_fraction = c.contact.interface.value_or(1.0);
+    return f;
+}
 
 Simulation::Simulation(const Config& config) : Simulation(config, {}, {}) {
     InitialState s = random_gas(config_);

@@ -13,6 +13,9 @@
 
 namespace granular {
 
+// The contact friction field a config describes.
+FrictionField friction_field(const Config& config);
+
 // Per-step record of what the step did.
 struct StepReport {
     Mat3 stress = Mat3::Zero();
