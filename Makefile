@@ -16,7 +16,7 @@ DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils
 
-.PHONY: all setup sim test test-cpp test-python bench simulate analyse figures paper status clean
+.PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse figures paper status clean
 
 all: sim
 
@@ -43,10 +43,14 @@ setup:
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
 
+# `sim` builds only what the pipeline needs; `test` and `bench` build the rest.
 sim: setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target granular-shear
+
+build-all: setup $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
-test: sim
+test: build-all
 	$(MAKE) --no-print-directory test-cpp test-python
 
 test-cpp:
@@ -55,7 +59,7 @@ test-cpp:
 test-python:
 	GRANULAR_SMOKE_RESULTS=$(BUILD_DIR)/smoke-results $(PYTHON) -m pytest -q tests/python
 
-bench: sim
+bench: build-all
 	$(BUILD_DIR)/bin/granular-bench
 
 simulate: sim

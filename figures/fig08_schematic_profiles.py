@@ -105,6 +105,6 @@ def plot(ctx: Context, out_dir, system="A"):
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none"))
     ax_b.set_yticks([0, yi, 1])
     ax_b.set_yticklabels(["0", f"{yi:g}", "1"])
-    ax_c.text(0.5 * g_lo, 0.5 * (1 + yi), "rigid", ha="center", va="center",
+    ax_c.text(0.55 * gmax, 0.5 * (1 + yi), "rigid", ha="center", va="center",
               fontsize=7, color="0.3")
     return save(fig, out_dir, NAME)
