@@ -18,8 +18,8 @@ seed = 4
 friction = 0.3
 [drive]
 inertia = 2e-2
-strain = 0.8
-transient = 0.2
+strain = 2.5
+transient = 0.5
 [numerics]
 preparation_time = 20
 [output]
@@ -59,15 +59,20 @@ done
 # --- interrupted run, then --resume ---
 "$bin" --config "$work/run.toml" --out "$work/cut" --quiet &
 pid=$!
-sleep 1.5
+# Stop it as soon as it has sheared a little (the first checkpoint with
+# samples), however fast the machine is.
+for _ in $(seq 1 600); do
+  [ -f "$work/cut.partial/timeseries.csv" ] && [ "$(wc -l < "$work/cut.partial/timeseries.csv")" -gt 3 ] && break
+  sleep 0.05
+done
 kill -TERM $pid
 wait $pid; rc=$?
 if [ $rc -eq 3 ]; then
   [ -s "$work/cut.partial/checkpoint.bin" ] || fail "no checkpoint after stop"
   [ ! -e "$work/cut" ] || fail "stopped run looks finished"
-  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --set drive.strain=0.9 2>/dev/null \
+  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --set drive.strain=2.6 2>/dev/null \
     && fail "resume without --resume accepted"
-  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume --set drive.strain=0.9 2>/dev/null \
+  "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume --set drive.strain=2.6 2>/dev/null \
     && fail "resume with a changed config accepted"
   "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume || fail "resume failed"
 else
