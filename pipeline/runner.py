@@ -153,20 +153,26 @@ def interrupt_all(running, status, grace=INTERRUPT_GRACE_SECONDS):
 
 
 class _TerminateAsInterrupt:
-    """Treat SIGTERM (e.g. from make or a CI timeout) like Ctrl-C while a batch runs."""
+    """Treat SIGTERM (e.g. from make or a CI timeout) like Ctrl-C while a batch
+    runs, and make Ctrl-C work even when the shell started us with SIGINT
+    ignored (background jobs of non-interactive shells)."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
     def __enter__(self):
         def handler(signum, frame):
             raise KeyboardInterrupt
+        self.previous = {}
         try:
-            self.previous = signal.signal(signal.SIGTERM, handler)
+            for sig in self.SIGNALS:
+                self.previous[sig] = signal.signal(sig, handler)
         except ValueError:   # not the main thread: leave signals alone
-            self.previous = None
+            pass
         return self
 
     def __exit__(self, *exc):
-        if self.previous is not None:
-            signal.signal(signal.SIGTERM, self.previous)
+        for sig, previous in self.previous.items():
+            signal.signal(sig, previous)
         return False
 
 
