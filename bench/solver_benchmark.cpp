@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench: shearing to strain %.2f ...\n", warmup_strain);
     while (sim.strain() < warmup_strain) sim.advance();
 
-    const double search0 = sim.search_seconds, solve0 = sim.solve_seconds, other0 = sim.other_seconds;
+    const double search0 = sim.search_seconds, solve0 = sim.solve_seconds;
     const long long updates0 = sim.contact_updates;
     const double sweeps0 = sim.total_sweeps();
     const long long steps0 = sim.steps();
@@ -45,32 +45,26 @@ int main(int argc, char** argv) {
         rows += static_cast<double>(sim.solver().rows().size());
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    const double search = sim.search_seconds - search0, solve = sim.solve_seconds - solve0,
-                 other = sim.other_seconds - other0;
+    const double search = sim.search_seconds - search0, solve = sim.solve_seconds - solve0;
     const double steps = static_cast<double>(sim.steps() - steps0);
     const double updates = static_cast<double>(sim.contact_updates - updates0);
     const double steps_per_strain = 1.0 / (cfg.shear_rate() * cfg.time_step());
 
-    // Kernel only: a frozen configuration, a fixed number of sweeps.
-    Simulation frozen = sim;
-    Config kcfg = cfg;
-    StepControl c;
+    // Kernel only: the same configuration with a fixed number of sweeps
+    // (a tolerance no sweep can meet), timed on its second step so that the
+    // warm start is in place.
     const int kernel_sweeps = 200;
-    // Tolerance 0 forces exactly max_sweeps sweeps.
-    std::vector<std::string> none;
-    Config fixed = parse_config(text + "tolerance = 1e-300\nmax_sweeps = " +
-                                    std::to_string(kernel_sweeps) + "\n",
-                                "benchmark");
-    Simulation kernel(fixed, frozen.grains(), frozen.cell());
-    const long long ku0 = kernel.contact_updates;
-    kernel.step(c);  // includes warm-start-free first step
+    const Config fixed = parse_config(text + "tolerance = 1e-300\nmax_sweeps = " +
+                                          std::to_string(kernel_sweeps) + "\n",
+                                      "benchmark");
+    Simulation kernel(fixed, sim.grains(), sim.cell());
+    const StepControl shear;
+    kernel.step(shear);
     const double k_solve0 = kernel.solve_seconds;
-    const long long ku1 = kernel.contact_updates;
-    kernel.step(c);
-    const double k_rate = static_cast<double>(kernel.contact_updates - ku1) /
+    const long long k_updates0 = kernel.contact_updates;
+    kernel.step(shear);
+    const double k_rate = static_cast<double>(kernel.contact_updates - k_updates0) /
                           (kernel.solve_seconds - k_solve0);
-    (void)ku0;
-    (void)kcfg;
 
     std::printf("| quantity | value |\n|---|---|\n");
     std::printf("| grains | %d |\n", n);
@@ -86,6 +80,5 @@ int main(int argc, char** argv) {
     std::printf("| time share: Gauss-Seidel solver | %.1f %% |\n", 100 * solve / wall);
     std::printf("| time share: rest (integration, drift, stress, profiles) | %.1f %% |\n",
                 100 * (wall - search - solve) / wall);
-    (void)other;
     return 0;
 }
