@@ -1,23 +1,28 @@
-"""Command line: ``python3 -m pipeline {run,status,analyse}``.
+"""Command line: ``python3 -m pipeline {run,status,cancel,analyse}``.
 
-Exit status: 0 success; 1 a run failed or analysis could not finish;
-2 bad input (unknown or malformed profile, missing simulator binary);
+Exit status: 0 success; 1 a run failed, Slurm refused, or analysis could not
+finish; 2 bad input (unknown or malformed profile, missing simulator binary,
+bad option); 3 the results folder is locked by another `pipeline run`;
 130 interrupted (rerun the same command to resume).
 """
 import argparse
-import json
 import os
-import statistics
+import pathlib
 import sys
 
-from . import analysis, cache, runner, runsets, simconfig
+from . import analysis, cache, cost, runner, runsets, status_view
+from .local_executor import LocalExecutor
 from .profile import ProfileError, SET_NAMES, load_profile
+from .results_lock import LockedError, ResultsLock
+from .slurm_executor import SlurmExecutor, SlurmOptions
+from .slurm_queue import SlurmError
 
 DEFAULT_BINARY = "build/bin/granular-shear"
 DEFAULT_RESULTS = "results"
 
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_LOCKED = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -34,6 +39,29 @@ def _common(parser, with_only=True):
                             help="restrict to one run set (repeatable): " + ", ".join(SET_NAMES))
 
 
+def _run_options(run):
+    run.add_argument("--executor", choices=("local", "slurm"), default="local",
+                     help="where the simulations run (default: local)")
+    run.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                     help="local: simulations at a time (default: number of CPUs)")
+    run.add_argument("--dry-run", action="store_true",
+                     help="only say what would run and why (same as `status`)")
+    run.add_argument("--wait-lock", action="store_true",
+                     help="wait for another `pipeline run` on these results instead of refusing")
+    slurm = run.add_argument_group("Slurm executor (--executor slurm)")
+    slurm.add_argument("--wait", action="store_true",
+                       help="block, with a progress line, until the submitted arrays end")
+    slurm.add_argument("--partition", help="sbatch --partition")
+    slurm.add_argument("--account", help="sbatch --account")
+    slurm.add_argument("--time", help="wall time of every task, HH:MM:SS "
+                                      "(default: from the cost estimate)")
+    slurm.add_argument("--mem", help="memory of every task, e.g. 2G (default: from the grains)")
+    slurm.add_argument("--threads", type=int, default=1,
+                       help="CPUs per task (sbatch --cpus-per-task, OMP_NUM_THREADS; default 1)")
+    slurm.add_argument("--sbatch-arg", action="append", default=[], metavar="ARG",
+                       help="extra sbatch option, passed through unchanged (repeatable)")
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="python3 -m pipeline", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -41,13 +69,17 @@ def build_parser():
 
     run = commands.add_parser("run", help="run every missing simulation of a profile")
     _common(run)
-    run.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                     help="simulations at a time (default: number of CPUs)")
-    run.add_argument("--dry-run", action="store_true",
-                     help="only say what would run and why (same as `status`)")
+    _run_options(run)
 
-    status = commands.add_parser("status", help="list each run as done/missing/partial/stale")
+    status = commands.add_parser("status", help="list each run as done/missing/partial/"
+                                                "queued/running/failed/stale")
     _common(status)
+    status.add_argument("--threads", type=int, default=1,
+                        help="CPUs per Slurm task, for the cluster estimate (default 1)")
+
+    cancel = commands.add_parser("cancel", help="scancel the profile's queued and running "
+                                                "Slurm tasks (they checkpoint; run resumes)")
+    _common(cancel)
 
     analyse = commands.add_parser("analyse", aliases=["analyze"],
                                   help="write results/<profile>/tables/")
@@ -63,70 +95,86 @@ def _error(message):
     print(f"pipeline: error: {message}", file=sys.stderr)
 
 
-def seconds_per_grain_step(finished):
-    """Median measured CPU cost of the finished runs, to turn estimates into hours."""
-    rates = []
-    for run, paths in finished:
-        try:
-            wall = json.loads((paths.final / "summary.json").read_text())["wall_seconds"]
-        except (OSError, KeyError, ValueError):
-            continue
-        rates.append(wall / simconfig.estimated_cost(run.config))
-    return statistics.median(rates) if rates else None
-
-
-def print_status(profile, runs, version, results_root, stream=sys.stdout):
-    """One line per run and per stale folder; returns {state: count}."""
-    counts = {}
-    work_left = 0.0
-    finished = []
-    for set_name in SET_NAMES:
-        set_runs = [run for run in runs if run.set_name == set_name]
-        if not set_runs:
-            continue
-        print(f"[{set_name}]", file=stream)
-        for run in set_runs:
-            paths = cache.run_paths(results_root, profile.name, run, version)
-            state = cache.state_of(paths)
-            counts[state] = counts.get(state, 0) + 1
-            note = cache.STATE_REASONS[state]
-            if state == cache.DONE:
-                finished.append((run, paths))
-            else:
-                cost = simconfig.estimated_cost(run.config)
-                work_left += cost
-                note += f"; ~{cost:.2g} grain-steps"
-            print(f"  {state:<15} {paths.hash}  {run.label}  ({note})", file=stream)
-        for path, reason in cache.stale_entries(results_root, profile.name, set_name,
-                                                set_runs, version):
-            counts[cache.STALE] = counts.get(cache.STALE, 0) + 1
-            print(f"  {cache.STALE:<15} {path.name}  ({reason})", file=stream)
-    summary = ", ".join(f"{n} {state}" for state, n in sorted(counts.items()))
-    left = f"work left ~{work_left:.2g} grain-steps"
-    rate = seconds_per_grain_step(finished)
-    if rate is not None and work_left > 0:
-        left += (f" ≈ {work_left * rate / 3600:.2g} CPU-hours at the {rate:.2g} s/grain-step "
-                 f"measured on the finished runs")
-    print(f"{len(runs)} runs of profile {profile.name} (simulator {version}): {summary}; "
-          f"{left}", file=stream)
-    return counts
+def _profile_dir(args, profile):
+    return pathlib.Path(args.results) / profile.name
 
 
 def command_run(args, profile, runs, version):
     if args.dry_run:
-        print_status(profile, runs, version, args.results)
+        status_view.print_status(profile, runs, version, args.results, binary=args.binary)
         return 0
     if args.jobs < 1:
         _error("--jobs must be at least 1")
         return EXIT_BAD_INPUT
-    result = runner.run_batch(runs, binary=args.binary, version=version,
-                              results_root=args.results, profile_name=profile.name,
-                              jobs=args.jobs)
-    for line in runner.summary_lines(result, len(runs)):
+    if args.threads < 1:
+        _error("--threads must be at least 1")
+        return EXIT_BAD_INPUT
+    if args.executor == "local" and (args.wait or any(
+            getattr(args, name) for name in ("partition", "account", "time", "mem", "sbatch_arg"))):
+        _error("--wait, --partition, --account, --time, --mem and --sbatch-arg "
+               "need --executor slurm")
+        return EXIT_BAD_INPUT
+    if args.time:
+        try:
+            cost.parse_hms(args.time)
+        except ValueError as error:
+            _error(str(error))
+            return EXIT_BAD_INPUT
+    lock = ResultsLock(_profile_dir(args, profile), wait=args.wait_lock,
+                       on_wait=lambda message: print(f"pipeline: {message}", file=sys.stderr))
+    try:
+        lock.acquire()
+    except LockedError as error:
+        _error(str(error))
+        return EXIT_LOCKED
+    try:
+        if lock.previous_holder:
+            print(f"pipeline: took over the lock left by pid {lock.previous_holder} "
+                  f"(no longer running)", file=sys.stderr)
+        return _run_locked(args, profile, runs, version)
+    finally:
+        lock.release()
+
+
+def _make_executor(args, profile, runs, version):
+    if args.executor == "local":
+        return LocalExecutor(args.binary, args.jobs)
+    finished = status_view.finished_runs(profile, runs, version, args.results)
+    rate, _ = cost.rate_and_source(finished)
+    options = SlurmOptions(partition=args.partition, account=args.account, time=args.time,
+                           mem=args.mem, threads=args.threads, sbatch_args=args.sbatch_arg)
+    return SlurmExecutor(args.binary, _profile_dir(args, profile), options, rate)
+
+
+def _run_locked(args, profile, runs, version):
+    try:
+        executor = _make_executor(args, profile, runs, version)
+        result = runner.run_batch(runs, executor=executor, version=version,
+                                  results_root=args.results, profile_name=profile.name,
+                                  wait=args.executor == "local" or args.wait)
+    except (SlurmError, ValueError) as error:
+        _error(str(error))
+        return EXIT_FAILED
+    for line in runner.summary_lines(result, len(runs), executor.name):
         print(line, file=sys.stderr)
     if result.interrupted:
         return EXIT_INTERRUPTED
     return 0 if result.ok else EXIT_FAILED
+
+
+def command_cancel(args, profile, runs, version):
+    lock = ResultsLock(_profile_dir(args, profile), wait=True)
+    with lock:
+        try:
+            executor = SlurmExecutor(args.binary, _profile_dir(args, profile), SlurmOptions(),
+                                     cost.DEFAULT_SECONDS_PER_GRAIN_STEP)
+            keys = [cache.run_hash(run.config, version) for run in runs]
+            tasks = executor.cancel(keys)
+        except (SlurmError, ValueError) as error:
+            _error(str(error))
+            return EXIT_FAILED
+    print(f"cancelled {len(tasks)} Slurm task(s)" + (": " + " ".join(tasks) if tasks else ""))
+    return 0
 
 
 def command_analyse(args, profile, version):
@@ -165,6 +213,9 @@ def _main(argv):
     if args.command == "run":
         return command_run(args, profile, runs, version)
     if args.command == "status":
-        print_status(profile, runs, version, args.results)
+        status_view.print_status(profile, runs, version, args.results, threads=args.threads,
+                                 binary=args.binary)
         return 0
+    if args.command == "cancel":
+        return command_cancel(args, profile, runs, version)
     return command_analyse(args, profile, version)

@@ -1,36 +1,30 @@
-"""Run the simulations a profile asks for: cached, in parallel, resumable.
+"""The batch: bring every run of a profile to 'done', through any executor.
 
-Each missing run becomes one ``granular-shear`` subprocess writing into its
-hash folder; finished folders are never touched again.  The runner only
-decides *whether* and *how* to start a run (fresh or ``--resume``); the
+Written once for all executors (executor.py): plan which runs need work,
+hand them to the executor, follow them with a progress line, report each
+failure with its log, and on Ctrl-C either stop the tasks (local: they
+checkpoint) or stop only the waiting (Slurm: the cluster goes on).  The
 simulator itself does the DIR.partial -> DIR rename, so an interrupted batch
-needs no cleanup: the next invocation simply resumes.
+needs no cleanup: the next invocation resumes.
 """
 import dataclasses
 import json
-import os
-import re
-import shutil
-import signal
-import subprocess
 import time
 
 from . import cache, simconfig, tomlwrite
-from .progress import (StatusLine, WorkTracker, format_duration,
-                       progress_from_log, tail_text, work_fraction)
-
-INTERRUPT_GRACE_SECONDS = 120.0  # time given to a simulator to write its checkpoint
+from .attempt import failure_reason
+from .executor import ENDED, QUEUED, RUNNING
+from .progress import StatusLine, WorkTracker, format_duration, progress_from_log, work_fraction
+from .stop_signals import StopSignals
 
 
 @dataclasses.dataclass
 class Job:
     run: object
     paths: cache.RunPaths
-    resume: bool
+    planned_state: str         # cache state when planned (partial: resumes)
     cost: float
     preparation_share: float
-    process: subprocess.Popen = None
-    log: object = None
     started_at: float = 0.0
 
     @property
@@ -46,7 +40,10 @@ class Job:
 class BatchResult:
     cached: list = dataclasses.field(default_factory=list)
     computed: list = dataclasses.field(default_factory=list)
-    failed: list = dataclasses.field(default_factory=list)   # (job, reason)
+    failed: list = dataclasses.field(default_factory=list)     # (job, reason)
+    submitted: list = dataclasses.field(default_factory=list)  # jobs handed over now
+    adopted: list = dataclasses.field(default_factory=list)    # (job, description)
+    waiting: list = dataclasses.field(default_factory=list)    # jobs still going at the end
     interrupted: bool = False
 
     @property
@@ -65,195 +62,155 @@ def write_run_files(run, paths, version):
         json.dumps(cache.record(run, version, paths.hash), indent=2, sort_keys=True) + "\n")
 
 
-def plan_job(run, paths, version):
-    """A Job for a run that must be (re)started, or None when it is done."""
-    state = cache.state_of(paths)
-    if state == cache.DONE:
-        return None
-    if state == cache.PARTIAL_RESTART:
-        shutil.rmtree(paths.partial)
-    elif state == cache.INCOMPLETE:
-        shutil.rmtree(paths.final)
-    write_run_files(run, paths, version)
-    return Job(run=run, paths=paths, resume=(state == cache.PARTIAL),
+def make_job(run, paths, state):
+    return Job(run=run, paths=paths, planned_state=state,
                cost=simconfig.estimated_cost(run.config),
                preparation_share=simconfig.preparation_share(run.config))
 
 
-def start(job, binary):
-    command = [os.path.abspath(binary), "--config", str(job.paths.config_file.resolve()),
-               "--out", str(job.paths.final.resolve())]
-    if job.resume:
-        command.append("--resume")
-    job.log = open(job.paths.log_file, "a")
-    job.log.write(f"=== pipeline {time.strftime('%Y-%m-%d %H:%M:%S')}: {' '.join(command)}\n")
-    job.log.flush()
-    # A session of its own: Ctrl-C reaches only the runner, which then stops
-    # every child in an orderly way (see interrupt_all).
-    job.process = subprocess.Popen(command, stdout=job.log, stderr=subprocess.STDOUT,
-                                   stdin=subprocess.DEVNULL, start_new_session=True)
-    job.started_at = time.monotonic()
+def plan(runs, results_root, profile_name, version, active):
+    """(cached runs, [(job, description)] already with the executor, jobs to submit).
 
-
-# A progress report is padded with spaces and not ended by a newline, so an
-# error message may follow it on the same line.
-_PROGRESS_REPORT = re.compile(r"^\s*(?:preparing: t = |strain )\S.*?(?:\s{4,}|$)")
-
-
-def last_log_line(path):
-    """The simulator's last words (its error message), progress reports skipped."""
-    lines = [_PROGRESS_REPORT.sub("", line).strip()
-             for line in re.split(r"[\r\n]", tail_text(path))]
-    lines = [line for line in lines if line and not line.startswith("=== pipeline")]
-    return lines[-1] if lines else ""
-
-
-def failure_reason(job, returncode):
-    if returncode != 0:
-        detail = last_log_line(job.paths.log_file)
-        return f"exit status {returncode}" + (f": {detail}" if detail else "")
-    if not (job.paths.final / "summary.json").is_file():
-        return f"exit status 0 but no {job.paths.final.name}/summary.json"
-    return None
-
-
-def current_progress(job):
-    return progress_from_log(job.paths.log_file)
-
-
-def interrupt_all(running, status, grace=INTERRUPT_GRACE_SECONDS):
-    """Ask every child to checkpoint and stop; kill them if they take too long.
-
-    The simulator stops at its next safe point (end of a sample) on SIGINT or
-    SIGTERM and writes checkpoint.bin.  A second Ctrl-C kills at once; the
-    last periodic checkpoint (if any) still allows a resume.
+    Runs whose task is already queued or running (`active`, by hash) are
+    left entirely alone: their files may be in use.
     """
-    for job in running:
-        if job.process.poll() is None:
-            try:
-                job.process.send_signal(signal.SIGINT)
-            except ProcessLookupError:
-                pass
-    deadline = time.monotonic() + grace
-    try:
-        for job in running:
-            try:
-                job.process.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                status.event(f"{job.name} did not stop within {grace:g}s: killed")
-                job.process.kill()
-    except KeyboardInterrupt:
-        status.event("second interrupt: killing the simulations")
-        for job in running:
-            if job.process.poll() is None:
-                job.process.kill()
-    for job in running:
-        job.process.wait()
-        job.log.close()
+    cached, adopted, pending = [], [], []
+    for run in runs:
+        paths = cache.run_paths(results_root, profile_name, run, version)
+        state = cache.state_of(paths)
+        if state == cache.DONE:
+            cached.append(run)
+        elif paths.hash in active:
+            adopted.append((make_job(run, paths, state), active[paths.hash]))
+        else:
+            pending.append(make_job(run, paths, state))
+    # Longest first: the batch ends soonest when the big runs start early.
+    pending.sort(key=lambda job: job.cost, reverse=True)
+    return cached, adopted, pending
 
 
-class _TerminateAsInterrupt:
-    """Treat SIGTERM (e.g. from make or a CI timeout) like Ctrl-C while a batch
-    runs, and make Ctrl-C work even when the shell started us with SIGINT
-    ignored (background jobs of non-interactive shells)."""
-
-    SIGNALS = (signal.SIGTERM, signal.SIGINT)
-
-    def __enter__(self):
-        def handler(signum, frame):
-            raise KeyboardInterrupt
-        self.previous = {}
-        try:
-            for sig in self.SIGNALS:
-                self.previous[sig] = signal.signal(sig, handler)
-        except ValueError:   # not the main thread: leave signals alone
-            pass
-        return self
-
-    def __exit__(self, *exc):
-        for sig, previous in self.previous.items():
-            signal.signal(sig, previous)
-        return False
-
-
-def _progress_text(result, total, running, tracker):
+def _progress_text(result, total, running, queued, tracker):
     parts = [f"runs {len(result.cached) + len(result.computed)}/{total} done"]
     if result.failed:
         parts[0] += f", {len(result.failed)} failed"
+    if queued:
+        parts[0] += f", {queued} queued"
     shown = []
     for job in running:
-        progress = current_progress(job)
+        progress = progress_from_log(job.paths.log_file)
         if progress is None or progress.phase == "preparing":
             where = "preparing"
         else:
             where = f"γ={progress.done:.3g}/{progress.total:g}"
-        shown.append(f"{job.run.set_name}/{job.run.label} {where}")
+        shown.append(f"{job.name} {where}")
     if shown:
         parts.append("running: " + ", ".join(shown))
     parts.append(f"ETA {format_duration(tracker.eta_seconds())}")
     return " | ".join(parts)
 
 
-def run_batch(runs, *, binary, version, results_root, profile_name, jobs,
-              status=None, poll_interval=0.5, grace=INTERRUPT_GRACE_SECONDS):
-    """Bring every run to 'done'; returns a BatchResult (never raises on run failures)."""
+def _record_end(job, status_of_task, result, tracker, status):
+    tracker.finish(job.key)
+    reason = failure_reason(job.paths, status_of_task.returncode, status_of_task.detail)
+    if reason is None:
+        result.computed.append(job.run)
+        took = f" in {format_duration(time.monotonic() - job.started_at)}" if job.started_at else ""
+        status.event(f"done {job.name} ({job.paths.hash}){took}")
+    else:
+        result.failed.append((job, reason))
+        status.event(f"FAILED {job.name}: {reason}\n    log: {job.paths.log_file}")
+
+
+def _sleep_unless_stopped(seconds, stop):
+    deadline = time.monotonic() + seconds
+    while not stop.requested and time.monotonic() < deadline:
+        time.sleep(min(0.1, seconds))
+
+
+def _watch(jobs, executor, result, total, stop, status, poll_interval):
+    """Follow the jobs until they end or the user interrupts."""
+    tracker = WorkTracker({job.key: job.cost for job in jobs})
+    outstanding = {job.key: job for job in jobs}
+    while outstanding:
+        if stop.requested:
+            break
+        statuses = executor.poll(list(outstanding))
+        running, queued = [], 0
+        for key, task in statuses.items():
+            job = outstanding[key]
+            if task.state == ENDED:
+                del outstanding[key]
+                _record_end(job, task, result, tracker, status)
+            elif task.state == RUNNING:
+                running.append(job)
+                progress = progress_from_log(job.paths.log_file)
+                if progress is not None:   # nothing printed yet: unknown, not zero
+                    tracker.update(key, work_fraction(progress, job.preparation_share))
+            elif task.state == QUEUED:
+                queued += 1
+        if outstanding:
+            status.show(_progress_text(result, total, running, queued, tracker))
+            _sleep_unless_stopped(poll_interval, stop)
+    if not outstanding:
+        return
+    if executor.detaches:
+        status.event(f"stopped waiting; {len(outstanding)} run(s) go on under {executor.name} "
+                     f"(`pipeline status` follows them, run the same command to wait again)")
+        result.waiting = list(outstanding.values())
+        return
+    status.event(f"interrupted: stopping {len(outstanding)} simulation(s) "
+                 f"(they checkpoint; run the same command again to resume; "
+                 f"Ctrl-C again to kill them now)")
+    executor.cancel(list(outstanding), lambda: stop.forced)
+    result.interrupted = True
+    for key, task in executor.poll(list(outstanding)).items():
+        if task.state == ENDED and failure_reason(outstanding[key].paths, task.returncode) is None:
+            result.computed.append(outstanding[key].run)
+
+
+def run_batch(runs, *, executor, version, results_root, profile_name, wait=True,
+              status=None, poll_interval=None):
+    """Bring every run to 'done' (or hand it to the executor when not `wait`).
+
+    Returns a BatchResult; run failures never raise.  Whatever happens,
+    `executor.close()` runs, so no local simulator outlives the batch.
+    """
     status = status or StatusLine()
     result = BatchResult()
-    pending = []
-    for run in runs:
-        paths = cache.run_paths(results_root, profile_name, run, version)
-        job = plan_job(run, paths, version)
-        if job is None:
-            result.cached.append(run)
+    with StopSignals() as stop, executor:
+        result.cached, result.adopted, pending = plan(
+            runs, results_root, profile_name, version, executor.active())
+        for job in pending:
+            write_run_files(job.run, job.paths, version)
+            if job.planned_state == cache.PARTIAL:
+                status.event(f"resuming {job.name} ({job.paths.partial})")
+        for job, description in result.adopted:
+            status.event(f"{job.name}: already {description}; not submitted again")
+        refused = executor.submit(pending)
+        for job, reason in refused:
+            result.failed.append((job, reason))
+            status.event(f"FAILED {job.name}: {reason}")
+        refused_keys = {job.key for job, _ in refused}
+        result.submitted = [job for job in pending if job.key not in refused_keys]
+        watched = [job for job, _ in result.adopted] + result.submitted
+        if wait:
+            _watch(watched, executor, result, len(runs), stop, status,
+                   poll_interval or executor.poll_interval)
         else:
-            pending.append(job)
-    # Longest first: the batch ends soonest when the big runs start early.
-    pending.sort(key=lambda job: job.cost, reverse=True)
-    tracker = WorkTracker({job.key: job.cost for job in pending})
-    total = len(runs)
-    running = []
-    with _TerminateAsInterrupt():
-        try:
-            while pending or running:
-                while pending and len(running) < jobs:
-                    job = pending.pop(0)
-                    start(job, binary)
-                    running.append(job)
-                    if job.resume:
-                        status.event(f"resuming {job.name} ({job.paths.partial})")
-                time.sleep(poll_interval)
-                for job in list(running):
-                    returncode = job.process.poll()
-                    if returncode is None:
-                        progress = current_progress(job)
-                        if progress is not None:   # nothing printed yet: unknown, not zero
-                            tracker.update(job.key, work_fraction(progress, job.preparation_share))
-                        continue
-                    running.remove(job)
-                    job.log.close()
-                    tracker.finish(job.key)
-                    took = format_duration(time.monotonic() - job.started_at)
-                    reason = failure_reason(job, returncode)
-                    if reason is None:
-                        result.computed.append(job.run)
-                        status.event(f"done {job.name} ({job.paths.hash}) in {took}")
-                    else:
-                        result.failed.append((job, reason))
-                        status.event(f"FAILED {job.name}: {reason}\n"
-                                     f"    log: {job.paths.log_file}")
-                status.show(_progress_text(result, total, running, tracker))
-        except KeyboardInterrupt:
-            status.event(f"interrupted: stopping {len(running)} running simulation(s) "
-                         f"(they checkpoint; run the same command again to resume; "
-                         f"Ctrl-C again to kill them now)")
-            interrupt_all(running, status, grace)
-            result.interrupted = True
+            result.waiting = watched
     return result
 
 
-def summary_lines(result, total):
-    lines = [f"{total} runs: {len(result.cached)} cached, {len(result.computed)} computed now, "
-             f"{len(result.failed)} failed" + (", interrupted" if result.interrupted else "")]
+def summary_lines(result, total, executor_name="local"):
+    counts = [f"{len(result.cached)} cached", f"{len(result.computed)} computed now"]
+    if executor_name != "local":
+        counts.append(f"{len(result.submitted)} submitted to {executor_name} now")
+        if result.adopted:
+            counts.append(f"{len(result.adopted)} already queued or running")
+        if result.waiting:
+            counts.append(f"{len(result.waiting)} still queued or running")
+    counts.append(f"{len(result.failed)} failed")
+    lines = [f"{total} runs: " + ", ".join(counts) + (", interrupted" if result.interrupted else "")]
     for job, reason in result.failed:
         lines.append(f"  failed {job.name}: {reason}")
         lines.append(f"    log: {job.paths.log_file}")

@@ -1,0 +1,79 @@
+"""What one Slurm array task does: ``python3 -m pipeline.slurm_task TASKS.json``.
+
+It picks its run by SLURM_ARRAY_TASK_ID, decides fresh or --resume *now*
+(attempt.prepare: a requeued task continues from its checkpoint), and runs
+the same simulator command as the local executor as a job step (srun),
+because ``--signal=TERM@120`` signals job steps, not the batch script.
+
+When the simulator stopped with a checkpoint (exit 3) while the job is
+still RUNNING and this script got no SIGTERM itself, the signal was the
+time-limit warning: the task requeues itself, and its next start resumes.
+A cancelled (scancel) or preempted task is not requeued by us: scancel
+means stop, and Slurm requeues preempted jobs itself (--requeue).
+"""
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+from . import attempt, cache
+
+
+def _own_state(job_id):
+    try:
+        done = subprocess.run(["squeue", "--noheader", f"--jobs={job_id}", "--format=%T"],
+                              capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired):
+        return ""
+    return done.stdout.strip()
+
+
+def main(argv):
+    if len(argv) != 1 or "SLURM_ARRAY_TASK_ID" not in os.environ:
+        print("usage: python3 -m pipeline.slurm_task TASKS.json (inside a Slurm array task)",
+              file=sys.stderr)
+        return 2
+    spec = json.loads(pathlib.Path(argv[0]).read_text())
+    task = spec["tasks"][int(os.environ["SLURM_ARRAY_TASK_ID"])]
+    paths = cache.RunPaths(pathlib.Path(task["set_dir"]), task["hash"])
+    job_id = os.environ.get("SLURM_JOB_ID", "?")
+    where = (f"slurm job {os.environ.get('SLURM_ARRAY_JOB_ID', '?')}_"
+             f"{os.environ['SLURM_ARRAY_TASK_ID']} (id {job_id}) on "
+             f"{os.environ.get('SLURMD_NODENAME', '?')}")
+    print(f"{where}: {task['name']} ({paths.final})", flush=True)
+    if cache.state_of(paths) == cache.DONE:
+        print("already done", flush=True)
+        return 0
+
+    signalled = []
+    # scancel signals this script too: remember it, and let the simulator
+    # finish its checkpoint instead of dying first.
+    signal.signal(signal.SIGTERM, lambda signum, frame: signalled.append(signum))
+
+    resume = attempt.prepare(paths)
+    line = attempt.command(spec["binary"], paths, resume)
+    cpus = os.environ.get("SLURM_CPUS_PER_TASK", "1")
+    environment = dict(os.environ)
+    environment.setdefault("OMP_NUM_THREADS", cpus)
+    step = ["srun", "--ntasks=1", "--nodes=1", f"--cpus-per-task={cpus}",
+            "--open-mode=append", f"--output={paths.log_file}", f"--error={paths.log_file}",
+            *line]
+    with open(paths.log_file, "a") as log:
+        attempt.write_header(log, line, where)
+    returncode = subprocess.call(step, env=environment, stdin=subprocess.DEVNULL)
+    with open(paths.log_file, "a") as log:
+        attempt.write_footer(log, returncode, where)
+    print(f"simulator exit status {returncode}", flush=True)
+
+    if (returncode == attempt.EXIT_STOPPED_RESUMABLE and not signalled
+            and _own_state(job_id) == "RUNNING"):
+        print("time-limit warning: requeueing this task to continue from the checkpoint",
+              flush=True)
+        subprocess.call(["scontrol", "requeue", job_id])
+    return returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
