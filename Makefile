@@ -9,12 +9,21 @@ BUILD_DIR ?= build
 BIN := $(BUILD_DIR)/bin/granular-shear
 RESULTS ?= results
 FIG_OUT ?= figures/out
+# `make simulate EXECUTOR=slurm SLURM_ARGS="--partition P --account A"` hands
+# the runs to Slurm and waits for them (see README, "Running on a cluster").
+EXECUTOR ?= local
+SLURM_ARGS ?=
+ifeq ($(EXECUTOR),local)
+RUN_ARGS := --jobs $(JOBS)
+else
+RUN_ARGS := --executor $(EXECUTOR) --wait $(SLURM_ARGS)
+endif
 
 DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   nlohmann-json3-dev libcli11-dev libgtest-dev \
   python3-numpy python3-scipy python3-matplotlib python3-pytest \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
-  poppler-utils
+  poppler-utils slurm-wlm munge
 
 .PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse figures paper status clean
 
@@ -63,7 +72,7 @@ bench: build-all
 	$(BUILD_DIR)/bin/granular-bench
 
 simulate: sim
-	$(PYTHON) -m pipeline run --profile $(PROFILE) --jobs $(JOBS) --results $(RESULTS) --binary $(BIN)
+	$(PYTHON) -m pipeline run --profile $(PROFILE) --results $(RESULTS) --binary $(BIN) $(RUN_ARGS)
 
 status: sim
 	$(PYTHON) -m pipeline status --profile $(PROFILE) --results $(RESULTS) --binary $(BIN)

@@ -21,7 +21,7 @@ from . import cache
 from .progress import tail_text
 
 HEADER = "=== pipeline"           # also ends the progress of an earlier attempt
-_FOOTER = re.compile(r"^=== pipeline [^:]*: exit status (-?\d+)")
+_FOOTER = re.compile(r"^=== pipeline .*: exit status (-?\d+)\s*$")
 
 # The simulator's exit status when it stopped on SIGINT/SIGTERM after writing
 # its checkpoint (sim/src/run_driver.cpp): resumable, not a failure of the run.

@@ -23,8 +23,9 @@ TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
 MAX_TIME_REQUEST = 24 * 3600
-# Measured peak RSS of the simulator (GNU time, 2026-12-14): 9.6 MB for 180
-# grains, 14.7 MB for 5000; a generous base plus a per-grain share.
+# Measured peak RSS of the simulator (GNU time, 2026-12-14): 4.9 MB for 200
+# grains, 11.5 MB for 5000; a generous base plus a per-grain share, since a
+# task that runs out of memory is lost work while a larger request costs little.
 MEMORY_BASE_MB = 200
 MEMORY_PER_GRAIN_MB = 0.01
 

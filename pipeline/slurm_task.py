@@ -20,6 +20,10 @@ import sys
 
 from . import attempt, cache
 
+# A run that keeps stopping at its time limit is requeued at most this often
+# (each slice is a full time request, so this is a bound, not a budget).
+MAX_REQUEUES = 50
+
 
 def _own_state(job_id):
     try:
@@ -57,9 +61,11 @@ def main(argv):
     cpus = os.environ.get("SLURM_CPUS_PER_TASK", "1")
     environment = dict(os.environ)
     environment.setdefault("OMP_NUM_THREADS", cpus)
-    step = ["srun", "--ntasks=1", "--nodes=1", f"--cpus-per-task={cpus}",
-            "--open-mode=append", f"--output={paths.log_file}", f"--error={paths.log_file}",
-            *line]
+    # The step appends to the log itself, as the local executor's child does:
+    # srun's own output path buffers until a newline, and the simulator's
+    # progress reports end with a carriage return only.
+    step = ["srun", "--ntasks=1", "--nodes=1", f"--cpus-per-task={cpus}", "--input=none",
+            "/bin/sh", "-c", 'exec "$@" >> "$0" 2>&1', str(paths.log_file), *line]
     with open(paths.log_file, "a") as log:
         attempt.write_header(log, line, where)
     returncode = subprocess.call(step, env=environment, stdin=subprocess.DEVNULL)
@@ -67,8 +73,9 @@ def main(argv):
         attempt.write_footer(log, returncode, where)
     print(f"simulator exit status {returncode}", flush=True)
 
+    requeued_before = int(os.environ.get("SLURM_RESTART_COUNT", "0") or 0)
     if (returncode == attempt.EXIT_STOPPED_RESUMABLE and not signalled
-            and _own_state(job_id) == "RUNNING"):
+            and requeued_before < MAX_REQUEUES and _own_state(job_id) == "RUNNING"):
         print("time-limit warning: requeueing this task to continue from the checkpoint",
               flush=True)
         subprocess.call(["scontrol", "requeue", job_id])

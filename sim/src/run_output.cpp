@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -44,6 +45,24 @@ std::vector<Sample> steady_samples(const Simulation& sim) {
     for (const Sample& s : sim.samples())
         if (s.gamma - width >= transient - 1e-9) out.push_back(s);
     return out;
+}
+
+std::string env_or_empty(const char* name) {
+    const char* value = std::getenv(name);
+    return value ? value : "";
+}
+
+// Where the run executed, for provenance: a Slurm task is recognised by the
+// variables Slurm sets in every job, so the command line stays the same for
+// every executor (the pipeline runs exactly one command per run).
+nlohmann::json executor_description() {
+    const std::string job = env_or_empty("SLURM_JOB_ID");
+    if (job.empty()) return {{"name", "local"}};
+    return {{"name", "slurm"},
+            {"job_id", job},
+            {"array_job_id", env_or_empty("SLURM_ARRAY_JOB_ID")},
+            {"array_task_id", env_or_empty("SLURM_ARRAY_TASK_ID")},
+            {"node", env_or_empty("SLURMD_NODENAME")}};
 }
 
 std::string host_name() {
@@ -173,6 +192,7 @@ void write_manifest_json(const std::string& path, const Simulation& sim, const R
     j["build"] = build_description();
     j["seed"] = sim.config().grains.seed;
     j["host"] = host_name();
+    j["executor"] = executor_description();
     j["started_at"] = info.started_at;
     j["wall_seconds"] = info.wall_seconds;
     auto out = open_for_writing(path);

@@ -10,7 +10,7 @@ smooth functions of I and μ plus a little seeded noise.
 Knobs (environment variables):
   FAKE_GS_VERSION      version printed by --version (default 0.0.0-fake)
   FAKE_GS_SLEEP        seconds to sleep per sample (default 0)
-  FAKE_GS_FAIL_WHEN    "section.key=value": fail (exit 3) after 2 samples
+  FAKE_GS_FAIL_WHEN    "section.key=value": fail (exit 1) after 2 samples
                        when the config has that value
   FAKE_GS_INVOCATIONS  file to which every simulation start appends one line
 """
@@ -193,7 +193,7 @@ def simulate(config, out, resume, quiet):
                 return 3
             if will_fail and sample >= 2:
                 print("error: simulated failure (FAKE_GS_FAIL_WHEN)", file=sys.stderr)
-                return 3
+                return 1   # the real simulator's status for an error (3 = stopped, resumable)
             gamma = (sample + 1) * strain / n_samples
             series.write(",".join(f"{v:.6g}" for v in (
                 gamma / 0.01, gamma, 20.0, phi + rng.gauss(0, 0.002), 1.0, 1.0, 0.9, -mu, 0.0,

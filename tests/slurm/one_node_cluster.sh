@@ -30,6 +30,10 @@ stop_daemons() {
         fi
         rm -f "$pidfile"
     done
+    if [ -f "$dir/munge-dir" ]; then
+        rm -rf "$(cat "$dir/munge-dir")"
+        rm -f "$dir/munge-dir"
+    fi
 }
 
 free_port() {
@@ -44,11 +48,14 @@ start_cluster() {
             echo "one_node_cluster: $tool not found (install the Debian packages slurm-wlm and munge)" >&2
             exit 3; }
     done
-    mkdir -p "$dir/state" "$dir/spool" "$dir/log" "$dir/munge"
-    # munged refuses a socket folder that others can write to; it must be the munge user's.
-    chown munge: "$dir/munge"
-    chmod 755 "$dir/munge"
-    chmod 755 "$dir"
+    mkdir -p "$dir/state" "$dir/spool" "$dir/log"
+    # munged's folder must be reachable by the munge user (DIR may sit in a
+    # private folder, e.g. pytest's) and its socket path short (108 bytes):
+    # a folder of its own under /tmp, owned by munge, not writable by others.
+    munge_dir=$(mktemp -d /tmp/granular-munge.XXXXXX)
+    echo "$munge_dir" > "$dir/munge-dir"
+    chown munge: "$munge_dir"
+    chmod 755 "$munge_dir"
     key=/etc/munge/munge.key
     if [ ! -s "$key" ]; then
         mkdir -p /etc/munge
@@ -57,11 +64,11 @@ start_cluster() {
         chown munge: "$key"
         chmod 400 "$key"
     fi
-    socket="$dir/munge/munge.socket"
+    socket="$munge_dir/munge.socket"
     runuser -u munge -- munged --socket="$socket" --key-file="$key" \
-        --pid-file="$dir/munge/munged.pid" --log-file="$dir/munge/munged.log" \
-        --seed-file="$dir/munge/munged.seed"
-    cp "$dir/munge/munged.pid" "$dir/munged.pid"
+        --pid-file="$munge_dir/munged.pid" --log-file="$munge_dir/munged.log" \
+        --seed-file="$munge_dir/munged.seed"
+    cp "$munge_dir/munged.pid" "$dir/munged.pid"
 
     node=$(hostname -s)
     cat > "$dir/slurm.conf" <<CONF

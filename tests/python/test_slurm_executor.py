@@ -1,0 +1,237 @@
+"""The Slurm executor against a real one-node Slurm cluster started for this module.
+
+tests/slurm/one_node_cluster.sh starts munged, slurmctld and slurmd with
+everything in a temporary folder; the module's fixture stops them again,
+also when a test fails.  The tests skip only where that cannot work: not
+root (slurmd must run as root) or not Debian (the packages come from
+`make setup`).  Where it can work, a missing package is a failure.
+"""
+import json
+import os
+import pathlib
+import re
+import subprocess
+import time
+
+import pytest
+
+from conftest import REAL_BINARY, REPO_ROOT, run_pipeline
+from pipeline import cache, runsets
+from pipeline.profile import load_profile
+from pipeline.slurm_state import SlurmState
+
+CLUSTER_SCRIPT = REPO_ROOT / "tests" / "slurm" / "one_node_cluster.sh"
+# Wall-clock figures: they differ between any two runs, local or not.
+TIMING_KEYS = {"wall_seconds", "solver_seconds", "search_seconds"}
+SMOKE = load_profile("smoke")
+
+
+@pytest.fixture(scope="module")
+def slurm_cluster(tmp_path_factory):
+    if os.geteuid() != 0:
+        pytest.skip("the one-node Slurm fixture needs root (slurmd and slurmctld run as root)")
+    if not pathlib.Path("/etc/debian_version").is_file():
+        pytest.skip("the one-node Slurm fixture needs Debian (packages slurm-wlm and munge)")
+    folder = tmp_path_factory.mktemp("slurm")
+    started = subprocess.run(["bash", str(CLUSTER_SCRIPT), "start", str(folder)],
+                             capture_output=True, text=True, timeout=180)
+    try:
+        assert started.returncode == 0, f"Slurm did not start:\n{started.stderr}"
+        previous = os.environ.get("SLURM_CONF")
+        os.environ["SLURM_CONF"] = str(folder / "slurm.conf")
+        yield folder
+    finally:
+        subprocess.run(["bash", str(CLUSTER_SCRIPT), "stop", str(folder)], timeout=120)
+        if started.returncode == 0:
+            if previous is None:
+                os.environ.pop("SLURM_CONF", None)
+            else:
+                os.environ["SLURM_CONF"] = previous
+
+
+def slurm(*args):
+    return subprocess.run(list(args), capture_output=True, text=True, check=True,
+                          timeout=60).stdout
+
+
+def slurm_run(binary, results, *args, env=None, profile="smoke", timeout=900):
+    return run_pipeline("run", "--profile", profile, "--executor", "slurm", "--binary", binary,
+                        "--results", results, *args, env=env, timeout=timeout)
+
+
+def our_tasks(results, profile="smoke"):
+    """Task ids ("12_3") of every submission recorded in the state file."""
+    state = SlurmState(pathlib.Path(results) / profile)
+    return [f"{entry['job_id']}_{i}" for entry in state.submissions
+            for i in range(len(entry["tasks"]))]
+
+
+def wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.5)
+    pytest.fail(f"timed out after {timeout}s waiting for {what}")
+
+
+def run_dirs(results, profile="smoke"):
+    return sorted(p for p in (pathlib.Path(results) / profile).glob("*/*")
+                  if p.is_dir() and cache.HASH_PATTERN.match(p.name))
+
+
+def test_smoke_profile_through_slurm_matches_the_local_run(slurm_cluster, smoke_results,
+                                                           tmp_path):
+    results = tmp_path / "results"
+    done = slurm_run(REAL_BINARY, results, "--wait")
+    assert done.returncode == 0, done.stderr
+    runs = runsets.expand(SMOKE)
+    assert f"{len(runs)} runs: 0 cached, {len(runs)} computed now, {len(runs)} submitted" \
+        in done.stderr
+    ours = run_dirs(results)
+    assert len(ours) == len(runs)
+    for run_dir in ours:
+        local = smoke_results / "smoke" / run_dir.parent.name / run_dir.name
+        mine, theirs = (json.loads((d / "summary.json").read_text()) for d in (run_dir, local))
+        assert set(mine) == set(theirs)
+        for key in set(mine) - TIMING_KEYS:
+            assert mine[key] == theirs[key], f"{run_dir.name}: {key} differs"
+        for name in ("timeseries.csv", "profile.csv", "snapshot.csv", "config.toml"):
+            assert (run_dir / name).read_bytes() == (local / name).read_bytes(), name
+        executor = json.loads((run_dir / "manifest.json").read_text())["executor"]
+        assert executor["name"] == "slurm" and executor["node"]
+        assert executor["array_job_id"] and executor["array_task_id"].isdigit()
+        assert json.loads((local / "manifest.json").read_text())["executor"] == {"name": "local"}
+
+    # Afterwards the rest of the pipeline works as after a local run; through
+    # make, a second `simulate` finds everything done and submits nothing.
+    env = {key: value for key, value in os.environ.items()
+           if key not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")}
+    again = subprocess.run(
+        ["make", "--no-print-directory", "simulate", "PROFILE=smoke", "EXECUTOR=slurm",
+         "SLURM_ARGS=--threads 1", f"RESULTS={results}"],
+        cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"{len(runs)} cached, 0 computed now, 0 submitted" in again.stderr
+    analysed = run_pipeline("analyse", "--profile", "smoke", "--binary", REAL_BINARY,
+                            "--results", results)
+    assert analysed.returncode == 0, analysed.stderr
+    assert (results / "smoke" / "tables" / "critical.json").is_file()
+
+
+def test_cancelled_task_resumes_from_its_checkpoint(slurm_cluster, tmp_path, smoke_copy):
+    # Longer two-material runs, so that one can be cancelled mid-shear.
+    profile = smoke_copy(("strain = 0.3\naspect", "strain = 1.5\naspect"))
+    results = tmp_path / "results"
+    submitted = slurm_run(REAL_BINARY, results, "--only", "systems", profile=profile)
+    assert submitted.returncode == 0, submitted.stderr
+    hashes = SlurmState(results / "smoke").submissions[0]["tasks"]
+    assert len(hashes) == 3
+    logs = [results / "smoke" / "systems" / f"{digest}.log" for digest in hashes]
+
+    def shearing_log():
+        for log in logs:
+            if log.is_file() and re.search(r"strain 0\.[1-9]", log.read_text()):
+                return log
+        return None
+    log = wait_for(shearing_log, 240, "a Slurm task to start shearing")
+    digest = log.stem
+    state = SlurmState(results / "smoke")
+    entry, index = state.latest_tasks()[digest]
+    slurm("scancel", f"{entry['job_id']}_{index}")
+    paths = cache.RunPaths(log.parent, digest)
+    wait_for(lambda: "exit status" in log.read_text().splitlines()[-1], 120,
+             "the cancelled task to end")
+    assert cache.state_of(paths) == cache.PARTIAL, log.read_text()[-500:]
+    status = run_pipeline("status", "--profile", profile, "--only", "systems",
+                          "--binary", REAL_BINARY, "--results", results)
+    line = next(line for line in status.stdout.splitlines() if digest in line)
+    assert line.split()[0] in ("partial", "running", "queued"), line
+
+    # Running the command again waits for the others and resubmits the cancelled one.
+    wait_for(lambda: not [t for t in our_tasks(results)
+                          if slurm("squeue", "--noheader", "--jobs", t.split("_")[0])],
+             300, "the other tasks to end")
+    resumed = slurm_run(REAL_BINARY, results, "--only", "systems", "--wait", profile=profile)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"resuming systems/" in resumed.stderr
+    headers = [line for line in log.read_text().splitlines() if line.startswith("=== pipeline")
+               and "exit status" not in line]
+    assert len(headers) == 2 and headers[-1].endswith("--resume")
+    assert cache.state_of(paths) == cache.DONE
+
+
+def test_second_invocation_while_queued_submits_nothing(slurm_cluster, tmp_path, fake_binary):
+    results = tmp_path / "results"
+    first = slurm_run(fake_binary, results, "--only", "friction", "--sbatch-arg=--hold")
+    assert first.returncode == 0, first.stderr
+    tasks = our_tasks(results)
+    assert len(tasks) == 4
+    queued = slurm("squeue", "--noheader", "--array", "--format=%i %T")
+    assert all(f"{task} PENDING" in queued for task in tasks), queued
+
+    second = slurm_run(fake_binary, results, "--only", "friction", "--sbatch-arg=--hold")
+    assert second.returncode == 0, second.stderr
+    assert "0 submitted to slurm now, 4 already queued or running" in second.stderr
+    assert our_tasks(results) == tasks
+
+    status = run_pipeline("status", "--profile", "smoke", "--only", "friction",
+                          "--binary", fake_binary, "--results", results)
+    assert sum(line.strip().startswith("queued") for line in status.stdout.splitlines()) == 4
+    cancelled = run_pipeline("cancel", "--profile", "smoke", "--only", "friction",
+                             "--binary", fake_binary, "--results", results)
+    assert cancelled.returncode == 0 and "cancelled 4 Slurm task(s)" in cancelled.stdout
+    wait_for(lambda: "PENDING" not in slurm("squeue", "--noheader", "--array", "--format=%T"),
+             60, "the held tasks to be cancelled")
+
+
+def test_failed_task_is_reported_with_its_log(slurm_cluster, tmp_path, fake_binary):
+    results = tmp_path / "results"
+    env = {"FAKE_GS_FAIL_WHEN": "contact.friction=0.5"}    # sbatch passes the environment on
+    result = slurm_run(fake_binary, results, "--only", "friction", "--wait", env=env)
+    assert result.returncode == 1, result.stderr
+    failed = [line for line in result.stderr.splitlines() if line.startswith("FAILED")]
+    assert len(failed) == 2 and all("exit status 1" in line for line in failed), result.stderr
+    logs = [line.split("log:")[1].strip() for line in result.stderr.splitlines() if "log:" in line]
+    assert logs and all("simulated failure" in pathlib.Path(log).read_text() for log in logs)
+
+    status = run_pipeline("status", "--profile", "smoke", "--only", "friction",
+                          "--binary", fake_binary, "--results", results)
+    failed_lines = [line for line in status.stdout.splitlines()
+                    if line.strip().startswith("failed")]
+    assert len(failed_lines) == 2
+    assert all("simulated failure" in line and "log: " in line for line in failed_lines)
+    assert "2 done, 2 failed" in status.stdout
+
+
+def test_time_limit_warning_checkpoints_and_the_requeued_task_resumes(slurm_cluster, tmp_path,
+                                                                      fake_binary):
+    # scancel --signal=TERM signals the job step as --signal=TERM@120 does
+    # before the time limit, without cancelling the job.
+    results = tmp_path / "results"
+    env = {"FAKE_GS_SLEEP": "0.2"}
+    submitted = slurm_run(fake_binary, results, "--only", "systems", env=env)
+    assert submitted.returncode == 0, submitted.stderr
+    task = our_tasks(results)[0]
+    state = SlurmState(results / "smoke")
+    digest = state.submissions[0]["tasks"][0]
+    log = results / "smoke" / "systems" / f"{digest}.log"
+    wait_for(lambda: log.is_file() and "strain 0.0" in log.read_text(), 120,
+             "the task to start shearing")
+    slurm("scancel", "--signal=TERM", task)
+    # Slurm makes a requeued job eligible only 2 minutes later; start it now.
+    wait_for(lambda: "requeueing" in next((results / "smoke" / "slurm" / "logs").glob(
+        f"{task}.out")).read_text(), 120, "the task to requeue itself")
+    array_id = task.split("_")[0]
+    job_id = wait_for(lambda: slurm("squeue", "--noheader", "--array", "--states=PENDING",
+                                    f"--jobs={array_id}", "--format=%A").split()[0:1],
+                      60, "the requeued task")
+    subprocess.run(["scontrol", "update", f"JobId={job_id[0]}", "StartTime=now"], check=True)
+    waited = slurm_run(fake_binary, results, "--only", "systems", "--wait", env=env)
+    assert waited.returncode == 0, waited.stderr
+    headers = [line for line in log.read_text().splitlines()
+               if line.startswith("=== pipeline") and "exit status" not in line]
+    assert len(headers) == 2 and headers[-1].endswith("--resume")
+    assert "exit status 3" in log.read_text()
+    assert cache.state_of(cache.RunPaths(log.parent, digest)) == cache.DONE
