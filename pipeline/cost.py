@@ -28,6 +28,7 @@ MAX_TIME_REQUEST = 24 * 3600
 # task that runs out of memory is lost work while a larger request costs little.
 MEMORY_BASE_MB = 200
 MEMORY_PER_GRAIN_MB = 0.01
+MEMORY_ROUNDING_MB = 256           # similar runs share one array
 
 
 def measured_seconds_per_grain_step(finished):
@@ -58,8 +59,17 @@ def time_request_seconds(cost, rate):
     return MAX_TIME_REQUEST
 
 
+def requested_seconds_all_slices(cost, rate):
+    """Wall time requested over every slice of a run longer than MAX_TIME_REQUEST."""
+    wanted = cost * rate * TIME_SAFETY_FACTOR + TIME_MARGIN_SECONDS
+    if wanted <= MAX_TIME_REQUEST:
+        return time_request_seconds(cost, rate)
+    return math.ceil(wanted / MAX_TIME_REQUEST) * MAX_TIME_REQUEST
+
+
 def memory_request_mb(config):
-    return int(math.ceil(MEMORY_BASE_MB + MEMORY_PER_GRAIN_MB * config["grains"]["count"]))
+    wanted = MEMORY_BASE_MB + MEMORY_PER_GRAIN_MB * config["grains"]["count"]
+    return int(math.ceil(wanted / MEMORY_ROUNDING_MB) * MEMORY_ROUNDING_MB)
 
 
 def format_hms(seconds):

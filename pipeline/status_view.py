@@ -104,12 +104,13 @@ def estimate_lines(to_run, finished, threads):
     if not to_run:
         return lines
     groups = requests_by_array(to_run, SlurmOptions(threads=threads), rate)
-    requested = sum(cost.parse_hms(wall) * len(jobs) * threads
-                    for (wall, _), jobs in groups.items()) / 3600
+    requested = sum(cost.requested_seconds_all_slices(job.cost, rate) for job in to_run)
+    sliced = sum(cost.requested_seconds_all_slices(job.cost, rate) > cost.MAX_TIME_REQUEST
+                 for job in to_run)
     arrays = "; ".join(f"{len(jobs)} x --time={wall} --mem={mem}"
                        for (wall, mem), jobs in sorted(groups.items()))
     lines.append(f"on Slurm (--threads {threads}): {len(to_run)} array task(s) in "
-                 f"{len(groups)} array(s): {arrays}; at most {requested:.3g} core-hours "
-                 f"requested (runs beyond {cost.format_hms(cost.MAX_TIME_REQUEST)} "
-                 f"checkpoint and requeue)")
+                 f"{len(groups)} array(s): {arrays}; {requested * threads / 3600:.3g} "
+                 f"core-hours requested in all, {sliced} task(s) needing more than one "
+                 f"{cost.format_hms(cost.MAX_TIME_REQUEST)} slice (they checkpoint and requeue)")
     return lines
