@@ -8,6 +8,7 @@ bad option); 3 the results folder is locked by another `pipeline run`;
 import argparse
 import os
 import pathlib
+import shutil
 import sys
 
 from . import analysis, cache, cost, runner, runsets, status_view
@@ -114,6 +115,10 @@ def command_run(args, profile, runs, version):
         _error("--wait, --partition, --account, --time, --mem and --sbatch-arg "
                "need --executor slurm")
         return EXIT_BAD_INPUT
+    if args.executor == "slurm" and shutil.which("sbatch") is None:
+        _error("sbatch not found: --executor slurm runs on a Slurm login node "
+               "(Debian package slurm-client)")
+        return EXIT_BAD_INPUT
     if args.time:
         try:
             cost.parse_hms(args.time)
@@ -163,16 +168,15 @@ def _run_locked(args, profile, runs, version):
 
 
 def command_cancel(args, profile, runs, version):
-    lock = ResultsLock(_profile_dir(args, profile), wait=True)
-    with lock:
-        try:
-            executor = SlurmExecutor(args.binary, _profile_dir(args, profile), SlurmOptions(),
-                                     cost.DEFAULT_SECONDS_PER_GRAIN_STEP)
-            keys = [cache.run_hash(run.config, version) for run in runs]
-            tasks = executor.cancel(keys)
-        except (SlurmError, ValueError) as error:
-            _error(str(error))
-            return EXIT_FAILED
+    # No lock: cancelling only reads the state file, and must work while a
+    # `run --wait` holds the lock.
+    try:
+        executor = SlurmExecutor(args.binary, _profile_dir(args, profile), SlurmOptions(),
+                                 cost.DEFAULT_SECONDS_PER_GRAIN_STEP)
+        tasks = executor.cancel([cache.run_hash(run.config, version) for run in runs])
+    except (SlurmError, ValueError) as error:
+        _error(str(error))
+        return EXIT_FAILED
     print(f"cancelled {len(tasks)} Slurm task(s)" + (": " + " ".join(tasks) if tasks else ""))
     return 0
 

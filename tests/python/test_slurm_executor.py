@@ -147,15 +147,13 @@ def test_cancelled_task_resumes_from_its_checkpoint(slurm_cluster, tmp_path, smo
     status = run_pipeline("status", "--profile", profile, "--only", "systems",
                           "--binary", REAL_BINARY, "--results", results)
     line = next(line for line in status.stdout.splitlines() if digest in line)
-    assert line.split()[0] in ("partial", "running", "queued"), line
+    assert line.split()[0] == "partial" and "CANCELLED" in line, line
 
-    # Running the command again waits for the others and resubmits the cancelled one.
-    wait_for(lambda: not [t for t in our_tasks(results)
-                          if slurm("squeue", "--noheader", "--jobs", t.split("_")[0])],
-             300, "the other tasks to end")
+    # Running the command again resubmits only the cancelled run, which
+    # resumes, and waits for it and for the two still going.
     resumed = slurm_run(REAL_BINARY, results, "--only", "systems", "--wait", profile=profile)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"resuming systems/" in resumed.stderr
+    assert "resuming systems/" in resumed.stderr and "1 submitted to slurm now" in resumed.stderr
     headers = [line for line in log.read_text().splitlines() if line.startswith("=== pipeline")
                and "exit status" not in line]
     assert len(headers) == 2 and headers[-1].endswith("--resume")
@@ -184,6 +182,18 @@ def test_second_invocation_while_queued_submits_nothing(slurm_cluster, tmp_path,
     assert cancelled.returncode == 0 and "cancelled 4 Slurm task(s)" in cancelled.stdout
     wait_for(lambda: "PENDING" not in slurm("squeue", "--noheader", "--array", "--format=%T"),
              60, "the held tasks to be cancelled")
+
+
+def test_sbatch_refusal_is_reported_and_nothing_is_recorded(slurm_cluster, tmp_path,
+                                                            fake_binary):
+    results = tmp_path / "results"
+    refused = slurm_run(fake_binary, results, "--only", "systems", "--partition", "nosuch")
+    assert refused.returncode == 1
+    assert "invalid partition" in refused.stderr.lower(), refused.stderr
+    assert SlurmState(results / "smoke").submissions == []
+    bad_time = slurm_run(fake_binary, results, "--time", "90 minutes")
+    assert bad_time.returncode == 2 and bad_time.stderr.count("\n") == 1
+    assert "--time '90 minutes' is not HH:MM:SS" in bad_time.stderr
 
 
 def test_failed_task_is_reported_with_its_log(slurm_cluster, tmp_path, fake_binary):
