@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_shear VERSION 0.2.0 LANGUAGES CXX)
+project(granular_shear VERSION 0.3.0 LANGUAGES CXX)
 
 # The simulator's version enters the pipeline's run hash: bump it whenever a
 # change alters results.
@@ -17,6 +17,12 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# -march=native lets the compiler use the vector units of the machine that
+# builds; a binary built so may not start on an older CPU. Portable builds
+# (packages, clusters with mixed nodes) configure with -DGRANULAR_NATIVE=OFF.
+option(GRANULAR_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 
 execute_process(
@@ -39,23 +45,32 @@ add_library(granular
   sim/src/preparation.cpp
   sim/src/run_driver.cpp
   sim/src/run_output.cpp
-  sim/src/simulation.cpp)
+  sim/src/simulation.cpp
+  sim/src/sweep_schedule.cpp
+  sim/src/verlet_list.cpp)
 target_include_directories(granular PUBLIC sim/include)
 target_link_libraries(granular
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::TOMLPLUSPLUS granular_warnings)
 target_compile_definitions(granular PRIVATE
   GRANULAR_VERSION="${GRANULAR_VERSION}"
   GRANULAR_GIT_DESCRIBE="${GRANULAR_GIT_DESCRIBE}"
   GRANULAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 # The sweep is the hot loop; -O3 without fast-math keeps results IEEE-exact.
-target_compile_options(granular PRIVATE $<$<CONFIG:Release>:-O3>)
+# No -ffast-math and no FMA contraction: the same source gives the same
+# numbers with and without GRANULAR_NATIVE, up to the libm.
+target_compile_options(granular PRIVATE $<$<CONFIG:Release>:-O3> -ffp-contract=off)
+if(GRANULAR_NATIVE)
+  target_compile_options(granular PRIVATE -march=native)
+endif()
 
 add_executable(granular-shear sim/app/main.cpp)
 target_link_libraries(granular-shear PRIVATE granular CLI11::CLI11 granular_warnings)
 
 add_executable(granular-bench bench/solver_benchmark.cpp)
 target_link_libraries(granular-bench PRIVATE granular granular_warnings)
+add_executable(granular-convergence bench/convergence_study.cpp)
+target_link_libraries(granular-convergence PRIVATE granular granular_warnings)
 
 option(GRANULAR_TESTS "Build the GoogleTest suite" ON)
 if(GRANULAR_TESTS)

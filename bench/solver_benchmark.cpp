@@ -1,11 +1,17 @@
-// `make bench`: throughput of the contact-dynamics engine on a dense sheared
-// polydisperse packing (N = 2000, mu = 0.2, I = 5e-3 by default).
+// `make bench`: throughput of the contact-dynamics engine on dense sheared
+// polydisperse packings (mu = 0.2, I = 5e-3, radii U[1.0, 1.3]).
 //
-// Prints: Gauss–Seidel contact updates per second (rows x sweeps / solver
-// seconds), steps per second, wall seconds per unit strain, mean sweeps per
-// step and the share of time in neighbour search, solver and the rest; and a
-// kernel-only figure (fixed sweeps on a frozen configuration), which isolates
-// the sweep from the convergence behaviour.
+// For each N (default 1000 and 5000) one packing is prepared and sheared a
+// little; every variant then starts from that same state, runs a few steps to
+// establish its warm start, and is timed over the next steps:
+//   - "new": the default numerics;
+//   - "old": the numerics of simulator 0.2 selected by config keys on this
+//     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin);
+// each with 1 and 2 threads. Printed per variant: contact updates per second
+// inside the sweep (rows x sweeps / solver wall time) and per core, sweeps
+// per step, rows per step, wall seconds per unit strain, and the ratio of the
+// old variant's wall time per unit strain to the new one's at the same thread
+// count, all measured in this one run (the machine is shared: compare ratios).
 #include "granular/config.hpp"
 #include "granular/simulation.hpp"
 
@@ -13,72 +19,101 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 using namespace granular;
 using Clock = std::chrono::steady_clock;
 
-int main(int argc, char** argv) {
-    const int n = argc > 1 ? std::atoi(argv[1]) : 2000;
-    const int measure_steps = argc > 2 ? std::atoi(argv[2]) : 200;
-    const std::string text =
-        "[grains]\ncount = " + std::to_string(n) +
-        "\nradius_min = 1.0\nradius_max = 1.3\nseed = 1\n[contact]\nfriction = 0.2\n"
-        "[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 1000\n"
-        "[numerics]\npreparation_time = 40\n";
-    const Config cfg = parse_config(text, "benchmark");
-    Simulation sim(cfg);
-    std::fprintf(stderr, "bench: preparing N = %d ...\n", n);
-    while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
-    // Shear a little so that the contact network is a sheared one.
-    const double warmup_strain = 0.15;
-    std::fprintf(stderr, "bench: shearing to strain %.2f ...\n", warmup_strain);
-    while (sim.strain() < warmup_strain) sim.advance();
+namespace {
 
-    const double search0 = sim.search_seconds, solve0 = sim.solve_seconds;
+std::string base_config(int n) {
+    return "[grains]\ncount = " + std::to_string(n) +
+           "\nradius_min = 1.0\nradius_max = 1.3\nseed = 1\n[contact]\nfriction = 0.2\n"
+           "[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 1000\ntransient = 0\n";
+}
+
+// The numerics of simulator 0.2, as overrides of this binary's keys.
+const std::vector<std::string> kOldNumerics = {
+    "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
+    "numerics.skin=0"};
+
+struct Measurement {
+    double updates_per_second = 0, sweeps_per_step = 0, rows_per_step = 0;
+    double wall_per_strain = 0, rebuilds_per_step = 0;
+};
+
+Measurement measure(const std::string& text, std::vector<std::string> overrides, int threads,
+                    const Grains& grains, const ShearedCell& cell, int warm_steps,
+                    int steps) {
+    overrides.push_back("numerics.preparation_time=0");
+    overrides.push_back("numerics.threads=" + std::to_string(threads));
+    const Config cfg = parse_config(text, "benchmark", overrides);
+    Simulation sim(cfg, grains, cell);
+    for (int s = 0; s < warm_steps; ++s) sim.advance();
+    const double solve0 = sim.solve_seconds;
     const long long updates0 = sim.contact_updates;
     const double sweeps0 = sim.total_sweeps();
-    const long long steps0 = sim.steps();
+    const long long rebuilds0 = sim.pair_list().rebuilds();
     double rows = 0.0;
     const auto t0 = Clock::now();
-    for (int s = 0; s < measure_steps; ++s) {
+    for (int s = 0; s < steps; ++s) {
         sim.advance();
         rows += static_cast<double>(sim.solver().rows().size());
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    const double search = sim.search_seconds - search0, solve = sim.solve_seconds - solve0;
-    const double steps = static_cast<double>(sim.steps() - steps0);
-    const double updates = static_cast<double>(sim.contact_updates - updates0);
+    Measurement m;
+    m.updates_per_second =
+        static_cast<double>(sim.contact_updates - updates0) / (sim.solve_seconds - solve0);
+    m.sweeps_per_step = (sim.total_sweeps() - sweeps0) / steps;
+    m.rows_per_step = rows / steps;
+    m.rebuilds_per_step = static_cast<double>(sim.pair_list().rebuilds() - rebuilds0) / steps;
     const double steps_per_strain = 1.0 / (cfg.shear_rate() * cfg.time_step());
+    m.wall_per_strain = wall / steps * steps_per_strain;
+    return m;
+}
 
-    // Kernel only: the same configuration with a fixed number of sweeps
-    // (a tolerance no sweep can meet), timed on its second step so that the
-    // warm start is in place.
-    const int kernel_sweeps = 200;
-    const Config fixed = parse_config(text + "tolerance = 1e-300\nmax_sweeps = " +
-                                          std::to_string(kernel_sweeps) + "\n",
-                                      "benchmark");
-    Simulation kernel(fixed, sim.grains(), sim.cell());
-    const StepControl shear;
-    kernel.step(shear);
-    const double k_solve0 = kernel.solve_seconds;
-    const long long k_updates0 = kernel.contact_updates;
-    kernel.step(shear);
-    const double k_rate = static_cast<double>(kernel.contact_updates - k_updates0) /
-                          (kernel.solve_seconds - k_solve0);
+}  // namespace
 
-    std::printf("| quantity | value |\n|---|---|\n");
-    std::printf("| grains | %d |\n", n);
-    std::printf("| contact rows per step (incl. near contacts) | %.0f |\n", rows / measure_steps);
-    std::printf("| mean sweeps per step | %.1f |\n", (sim.total_sweeps() - sweeps0) / steps);
-    std::printf("| contact updates per second (solver) | %.3g |\n", updates / solve);
-    std::printf("| contact updates per second (kernel, %d fixed sweeps) | %.3g |\n",
-                kernel_sweeps, k_rate);
-    std::printf("| steps per second | %.2f |\n", steps / wall);
-    std::printf("| wall seconds per unit strain (I = 5e-3, dt = %.4g) | %.0f |\n",
-                cfg.time_step(), steps_per_strain / (steps / wall));
-    std::printf("| time share: neighbour search + contact rows | %.1f %% |\n", 100 * search / wall);
-    std::printf("| time share: Gauss-Seidel solver | %.1f %% |\n", 100 * solve / wall);
-    std::printf("| time share: rest (integration, drift, stress, profiles) | %.1f %% |\n",
-                100 * (wall - search - solve) / wall);
+int main(int argc, char** argv) {
+    std::vector<int> sizes;
+    for (int a = 1; a < argc; ++a) sizes.push_back(std::atoi(argv[a]));
+    if (sizes.empty()) sizes = {1000, 5000};
+    const char* steps_env = std::getenv("GRANULAR_BENCH_STEPS");
+    const int steps = steps_env ? std::atoi(steps_env) : 100;
+    const int warm_steps = 10;
+
+    std::printf("| N | numerics | threads | updates/s | updates/s per core | sweeps/step "
+                "| rows/step | list rebuilds/step | wall s per unit strain | old/new |\n"
+                "|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int n : sizes) {
+        const std::string text = base_config(n);
+        Simulation prep(parse_config(text, "benchmark", {"numerics.preparation_time=40"}));
+        std::fprintf(stderr, "bench: preparing N = %d ...\n", n);
+        while (prep.phase() == Simulation::Phase::Preparation) prep.advance();
+        // Shear a little so that the contact network is a sheared one.
+        const double warmup_strain = 0.1;
+        std::fprintf(stderr, "bench: shearing to strain %.2f ...\n", warmup_strain);
+        while (prep.strain() < warmup_strain) prep.advance();
+        const Grains& grains = prep.grains();
+        const ShearedCell& cell = prep.cell();
+        for (int threads : {1, 2}) {
+            std::fprintf(stderr, "bench: N = %d, %d thread(s) ...\n", n, threads);
+            const Measurement fresh = measure(text, {}, threads, grains, cell, warm_steps, steps);
+            const Measurement old =
+                measure(text, kOldNumerics, threads, grains, cell, warm_steps, steps);
+            const Measurement* rows[2] = {&fresh, &old};
+            const char* names[2] = {"new (defaults)", "old (0.2)"};
+            for (int k = 0; k < 2; ++k) {
+                const Measurement& m = *rows[k];
+                std::printf("| %d | %s | %d | %.3g | %.3g | %.1f | %.0f | %.3f | %.2f | ", n,
+                            names[k], threads, m.updates_per_second,
+                            m.updates_per_second / threads, m.sweeps_per_step, m.rows_per_step,
+                            m.rebuilds_per_step, m.wall_per_strain);
+                if (k == 0) std::printf("%.2f |\n", old.wall_per_strain / fresh.wall_per_strain);
+                else std::printf("1 |\n");
+            }
+            std::fflush(stdout);
+        }
+    }
     return 0;
 }

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
     std::string config_path, out_dir;
     std::vector<std::string> overrides;
     bool resume = false, quiet = false, print_config = false;
+    int threads = 0;
     app.add_option("--config", config_path, "run configuration (TOML)")->required();
     app.add_option("--out", out_dir, "output folder (written as DIR.partial, renamed when complete)");
     app.add_flag("--print-config", print_config,
@@ -32,6 +33,10 @@ int main(int argc, char** argv) {
     app.add_option("--set", overrides, "override one key: section.key=value (TOML value)");
     app.add_flag("--resume", resume, "continue an interrupted run from DIR.partial/checkpoint.bin");
     app.add_flag("--quiet", quiet, "no progress line on stderr");
+    app.add_option("--threads", threads,
+                   "threads of the contact solve (same as numerics.threads; results do not "
+                   "depend on it)")
+        ->check(CLI::Range(1, 1024));
     app.set_version_flag("--version", "granular-shear " + granular::simulator_version() + " (" +
                                           granular::git_describe() + ", " +
                                           granular::build_description() + ")");
@@ -46,6 +51,7 @@ int main(int argc, char** argv) {
 
     granular::Config config;
     try {
+        if (threads > 0) overrides.push_back("numerics.threads=" + std::to_string(threads));
         config = granular::load_config_file(config_path, overrides);
     } catch (const granular::ConfigError& e) {
         std::cerr << "granular-shear: " << e.what() << '\n';

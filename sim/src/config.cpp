@@ -21,8 +21,9 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"box", {"aspect"}},
         {"drive", {"pressure", "inertia", "shear_rate", "strain", "transient"}},
         {"numerics",
-         {"dt", "dt_scale", "tolerance", "max_sweeps", "barostat_mass",
-          "overlap_correction", "preparation_time"}},
+         {"dt", "dt_scale", "stopping_rule", "stress_tolerance", "penetration_tolerance",
+          "tolerance", "max_sweeps", "skin", "barostat_mass", "overlap_correction",
+          "preparation_time", "threads"}},
         {"output", {"layers", "sample_strain", "checkpoint_seconds"}},
     };
     return keys;
@@ -55,6 +56,13 @@ public:
             if (std::floor(*f) == *f && std::abs(*f) < 9e15) return static_cast<long long>(*f);
         }
         fail(section + "." + key + " must be an integer");
+    }
+
+    std::optional<std::string> text(const std::string& section, const std::string& key) const {
+        const toml::node* n = find(section, key);
+        if (!n) return std::nullopt;
+        if (auto v = n->value_exact<std::string>()) return *v;
+        fail(section + "." + key + " must be a string");
     }
 
     [[noreturn]] void fail(const std::string& what) const {
@@ -224,6 +232,24 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
     c.numerics.dt_scale = r.number("numerics", "dt_scale").value_or(c.numerics.dt_scale);
     require(c.numerics.dt_scale > 0.0 && c.numerics.dt_scale <= 1.0, r,
             "numerics.dt_scale must be in (0, 1]");
+    c.numerics.stopping_rule =
+        r.text("numerics", "stopping_rule").value_or(c.numerics.stopping_rule);
+    require(c.numerics.stopping_rule == "stress" || c.numerics.stopping_rule == "impulse", r,
+            "numerics.stopping_rule must be \"stress\" or \"impulse\"");
+    c.numerics.stress_tolerance =
+        r.number("numerics", "stress_tolerance").value_or(c.numerics.stress_tolerance);
+    require(c.numerics.stress_tolerance > 0.0 && c.numerics.stress_tolerance < 1.0, r,
+            "numerics.stress_tolerance must be in (0, 1)");
+    c.numerics.penetration_tolerance =
+        r.number("numerics", "penetration_tolerance").value_or(c.numerics.penetration_tolerance);
+    require(c.numerics.penetration_tolerance >= 0.0 && c.numerics.penetration_tolerance < 1.0, r,
+            "numerics.penetration_tolerance must be in [0, 1) (mean diameters; 0: not checked)");
+    c.numerics.skin = r.number("numerics", "skin").value_or(c.numerics.skin);
+    require(c.numerics.skin >= 0.0 && c.numerics.skin <= 1.0, r,
+            "numerics.skin must be in [0, 1] (mean diameters)");
+    const long long threads = r.integer("numerics", "threads").value_or(c.numerics.threads);
+    require(threads >= 1 && threads <= 1024, r, "numerics.threads must be in [1, 1024]");
+    c.numerics.threads = static_cast<int>(threads);
     c.numerics.tolerance = r.number("numerics", "tolerance").value_or(c.numerics.tolerance);
     require(c.numerics.tolerance > 0.0 && c.numerics.tolerance < 1.0, r,
             "numerics.tolerance must be in (0, 1)");
@@ -282,7 +308,11 @@ std::string resolved_toml(const Config& c) {
     o << "# derived: shear_rate = " << c.shear_rate() << ", inertia = " << c.inertia()
       << ", mean diameter = " << c.mean_diameter() << "\n\n";
     o << "[numerics]\ndt = " << c.time_step() << "\ndt_scale = " << c.numerics.dt_scale
+      << "\nstopping_rule = \"" << c.numerics.stopping_rule << "\""
+      << "\nstress_tolerance = " << c.numerics.stress_tolerance
+      << "\npenetration_tolerance = " << c.numerics.penetration_tolerance
       << "\ntolerance = " << c.numerics.tolerance << "\nmax_sweeps = " << c.numerics.max_sweeps
+      << "\nskin = " << c.numerics.skin
       << "\nbarostat_mass = " << c.numerics.barostat_mass
       << "\noverlap_correction = " << c.numerics.overlap_correction
       << "\npreparation_time = " << c.numerics.preparation_time << "\n\n";

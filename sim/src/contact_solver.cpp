@@ -5,33 +5,82 @@
 
 namespace granular {
 
+namespace {
+
+// Overlap a contact would end the step with, beyond what is allowed: the
+// tolerance, or the overlap it is corrected to if it started deeper.
+inline double excess_overlap(const ContactRow& c, double un, double dt,
+                             double penetration_tolerance) {
+    const double overlap_after = -(c.gap + dt * un);
+    const double corrected_to = std::max(0.0, dt * c.gap_rate - c.gap);
+    return overlap_after - std::max(penetration_tolerance, corrected_to);
+}
+
+// Relative velocity of the contact points (i minus j's image), with the
+// image's Lees–Edwards velocity and the affine dilation of the box.
+template <class Lever>
+inline Vec3 relative_velocity(const ContactRow& c, const Vec3* v, const Vec3* w, const Lever& gi,
+                              const Lever& gj, double dilation_rate) {
+    Vec3 u = v[c.i] - v[c.j];
+    u.x() -= c.image_vx;
+    u.y() += dilation_rate * c.branch_y;
+    u -= (gi.radius * w[c.i] + gj.radius * w[c.j]).cross(c.normal);
+    return u;
+}
+
+}  // namespace
+
+void ContactSolver::SweepSums::add(const SweepSums& o) {
+    d_syy += o.d_syy;
+    d_sxy += o.d_sxy;
+    abs_change += o.abs_change;
+    abs_impulse += o.abs_impulse;
+    max_violation = std::max(max_violation, o.max_violation);
+}
+
+void ContactSolver::prepare_grain_data(const Grains& grains) {
+    lever_.resize(grains.size());
+    for (std::size_t i = 0; i < grains.size(); ++i)
+        lever_[i] = {grains.inv_mass[i], grains.radius[i],
+                     grains.radius[i] * grains.inv_inertia[i]};
+}
+
 void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
-                          const std::vector<CandidatePair>& pairs, const FrictionField& friction,
-                          double dt, double overlap_correction,
+                          const std::vector<CandidatePair>& pairs, double gap_cutoff,
+                          const FrictionField& friction, double dt, double overlap_correction,
                           const std::vector<WarmStartEntry>& previous) {
-    rows_.clear();
-    rows_.reserve(pairs.size());
-    std::size_t p = 0;  // cursor into `previous` (same sort order as `pairs`)
+    prepare_grain_data(grains);
+    double r_max = 0.0;
+    for (double r : grains.radius) r_max = std::max(r_max, r);
+    const int strips = strip_count(cell.Lz, 2.0 * r_max + gap_cutoff);
+
+    scratch_.clear();
+    row_strip_.clear();
+    row_i_.clear();
+    row_j_.clear();
+    std::size_t p = 0;  // cursor into `previous` (same order as the rows made here)
     for (const CandidatePair& pair : pairs) {
         const int i = pair.i, j = pair.j;
+        const Vec3& xi = grains.position[i];
+        const Vec3& xj = grains.position[j];
+        const ImageShift image = cell.nearest_image(xi, xj);
+        const Vec3 d = cell.branch(xi, xj, image);
+        const double ri = grains.radius[i], rj = grains.radius[j];
+        const double reach = ri + rj + gap_cutoff;
+        const double dist2 = d.squaredNorm();
+        if (dist2 >= reach * reach) continue;
+        const double dist = std::sqrt(dist2);
         ContactRow c;
         c.i = i;
         c.j = j;
-        c.image = pair.image;
-        const Vec3 d = cell.branch(grains.position[i], grains.position[j], pair.image);
-        const double dist = d.norm();
+        c.image = image;
         c.normal = d / dist;
         c.branch_y = d.y();
-        c.image_vx = pair.image.ky * cell.v_shear;
-        c.radius_i = grains.radius[i];
-        c.radius_j = grains.radius[j];
-        c.inv_mass_i = grains.inv_mass[i];
-        c.inv_mass_j = grains.inv_mass[j];
-        c.spin_gain_i = c.radius_i * grains.inv_inertia[i];
-        c.spin_gain_j = c.radius_j * grains.inv_inertia[j];
-        c.a_normal = c.inv_mass_i + c.inv_mass_j;
-        c.a_tangential = c.a_normal + c.radius_i * c.spin_gain_i + c.radius_j * c.spin_gain_j;
-        c.gap = dist - c.radius_i - c.radius_j;
+        c.image_vx = image.ky * cell.v_shear;
+        const double a_normal = grains.inv_mass[i] + grains.inv_mass[j];
+        const double a_tangential = a_normal + ri * ri * grains.inv_inertia[i] +
+                                    rj * rj * grains.inv_inertia[j];
+        c.gap = dist - ri - rj;
         // An open gap may close within the step and no further; an overlap
         // (drift) is removed only in part per step, so that the correction
         // does not inject a burst of kinetic energy.
@@ -39,51 +88,76 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
         c.gap_rate = gap_target / dt;
         // Friction from the contact point: on the line of centres, halfway
         // across the gap, measured from j's image.
-        const double point_y = grains.position[j].y() + pair.image.ky * cell.Ly +
-                               (c.radius_j + 0.5 * c.gap) * c.normal.y();
-        c.law = ContactLaw{1.0 / c.a_normal, 1.0 / c.a_tangential, friction.at(point_y, cell.Ly)};
+        const double point_y = xj.y() + image.ky * cell.Ly + (rj + 0.5 * c.gap) * c.normal.y();
+        c.law = ContactLaw{1.0 / a_normal, 1.0 / a_tangential, friction.at(point_y, cell.Ly)};
         c.impulse = Vec3::Zero();
         while (p < previous.size() &&
-               contact_key_less(previous[p].i, previous[p].j, previous[p].image, i, j, pair.image))
+               contact_key_less(previous[p].i, previous[p].j, previous[p].image, i, j, image))
             ++p;
         if (p < previous.size() && previous[p].i == i && previous[p].j == j &&
-            previous[p].image == pair.image)
+            previous[p].image == image)
             c.impulse = previous[p].impulse;
-        rows_.push_back(c);
+        scratch_.push_back(c);
+        row_strip_.push_back(strip_of(xi.z() - 0.5 * d.z(), cell.Lz, strips));
+        row_i_.push_back(i);
+        row_j_.push_back(j);
     }
+    schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_);
+    rows_.resize(scratch_.size());
+    for (std::size_t k = 0; k < order_.size(); ++k) rows_[k] = scratch_[order_[k]];
+    strip_sums_.assign(strips, SweepSums{});
+    strip_check_.assign(strips, 0.0);
 }
 
-void ContactSolver::sweep_range(int begin, int end, int step, ShearedCell& cell, Grains& grains,
-                                double box_gain, double& sum_change, double& sum_impulse) {
+ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward,
+                                                    double dilation_rate, double dt,
+                                                    double penetration_tolerance,
+                                                    Grains& grains) {
     Vec3* v = grains.velocity.data();
     Vec3* w = grains.spin.data();
-    const double inv_Ly = 1.0 / cell.Ly;
-    for (int k = begin; k != end; k += step) {
+    const GrainLever* lever = lever_.data();
+    SweepSums sums;
+    const int b = schedule_.begin(strip), e = schedule_.end(strip);
+    const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
+    for (int k = first; k != stop; k += step) {
         ContactRow& c = rows_[k];
+        const GrainLever& gi = lever[c.i];
+        const GrainLever& gj = lever[c.j];
         const Vec3& n = c.normal;
-        // Relative velocity of the contact points (i minus j's image), with the
-        // image's Lees–Edwards velocity and the affine dilation of the box.
-        Vec3 u = v[c.i] - v[c.j];
-        u.x() -= c.image_vx;
-        u.y() += cell.Ly_rate * inv_Ly * c.branch_y;
-        u -= (c.radius_i * w[c.i] + c.radius_j * w[c.j]).cross(n);
-        const Vec3 u_free = u - ContactLaw::delassus_times(c.a_normal, c.a_tangential, n, c.impulse);
-        const Vec3 r_new = c.law.solve(u_free, n, c.gap_rate);
+        const Vec3 u = relative_velocity(c, v, w, gi, gj, dilation_rate);
+        sums.max_violation =
+            std::max(sums.max_violation, excess_overlap(c, u.dot(n), dt, penetration_tolerance));
+        const Vec3 r_new = c.law.update(c.impulse, u, n, c.gap_rate);
         const Vec3 dr = r_new - c.impulse;
         c.impulse = r_new;
-        v[c.i] += c.inv_mass_i * dr;
-        v[c.j] -= c.inv_mass_j * dr;
+        v[c.i] += gi.inv_mass * dr;
+        v[c.j] -= gj.inv_mass * dr;
         const Vec3 torque_dir = n.cross(dr);
-        w[c.i] -= c.spin_gain_i * torque_dir;
-        w[c.j] -= c.spin_gain_j * torque_dir;
-        cell.Ly_rate += box_gain * dr.y() * c.branch_y;
-        sum_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
-        sum_impulse += std::abs(r_new.x()) + std::abs(r_new.y()) + std::abs(r_new.z());
+        w[c.i] -= gi.spin_gain * torque_dir;
+        w[c.j] -= gj.spin_gain * torque_dir;
+        sums.d_syy += dr.y() * c.branch_y;
+        sums.d_sxy += dr.x() * c.branch_y;
+        sums.abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
+        sums.abs_impulse += std::abs(r_new.x()) + std::abs(r_new.y()) + std::abs(r_new.z());
     }
+    return sums;
+}
+
+double ContactSolver::verify_strip(int strip, double dilation_rate, double dt,
+                                   double penetration_tolerance, const Grains& grains) const {
+    const Vec3* v = grains.velocity.data();
+    const Vec3* w = grains.spin.data();
+    double worst = 0.0;
+    for (int k = schedule_.begin(strip); k < schedule_.end(strip); ++k) {
+        const ContactRow& c = rows_[k];
+        const Vec3 u = relative_velocity(c, v, w, lever_[c.i], lever_[c.j], dilation_rate);
+        worst = std::max(worst, excess_overlap(c, u.dot(c.normal), dt, penetration_tolerance));
+    }
+    return worst;
 }
 
 SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const BarostatState& barostat,
-                                double dt, double tolerance, int max_sweeps) {
+                                double dt, const StoppingCriterion& stop) {
     // Box: M dLy/dt changes by dt (A sigma_kin - p A) from the grains' y
     // fluctuations and the imposed stress, plus sum_c R_y b_y / Ly from the
     // contact impulses, which is the generalised force of a contact on Ly
@@ -98,40 +172,121 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         box_gain = 1.0 / (cell.Ly * barostat.mass);
     }
     // Warm start: apply last step's impulses before sweeping.
+    double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
         if (c.impulse.isZero(0.0)) continue;
-        grains.velocity[c.i] += c.inv_mass_i * c.impulse;
-        grains.velocity[c.j] -= c.inv_mass_j * c.impulse;
+        const GrainLever& gi = lever_[c.i];
+        const GrainLever& gj = lever_[c.j];
+        grains.velocity[c.i] += gi.inv_mass * c.impulse;
+        grains.velocity[c.j] -= gj.inv_mass * c.impulse;
         const Vec3 torque_dir = c.normal.cross(c.impulse);
-        grains.spin[c.i] -= c.spin_gain_i * torque_dir;
-        grains.spin[c.j] -= c.spin_gain_j * torque_dir;
+        grains.spin[c.i] -= gi.spin_gain * torque_dir;
+        grains.spin[c.j] -= gj.spin_gain * torque_dir;
         cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
+        syy += c.impulse.y() * c.branch_y;
     }
     SolveStats stats;
-    const int n = static_cast<int>(rows_.size());
-    if (n == 0) {
+    if (rows_.empty()) {
         stats.converged = true;
         return stats;
     }
-    for (int s = 0; s < max_sweeps; ++s) {
-        double sum_change = 0.0, sum_impulse = 0.0;
-        // Alternate the direction so that no contact is always updated first.
-        if (s % 2 == 0) sweep_range(0, n, 1, cell, grains, box_gain, sum_change, sum_impulse);
-        else sweep_range(n - 1, -1, -1, cell, grains, box_gain, sum_change, sum_impulse);
-        stats.sweeps = s + 1;
-        stats.residual = sum_impulse > 0.0 ? sum_change / sum_impulse : 0.0;
-        if (stats.residual < tolerance) {
-            stats.converged = true;
-            break;
+    const int strips = schedule_.strips;
+    const int parities = schedule_.parities();
+    const int per_parity = strips / parities;
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+    {
+        // Every thread keeps its own copy of the box velocity and of the
+        // sums, and updates them from the same strip sums in the same order:
+        // the copies are identical, and the only synchronisation is the
+        // barrier that ends each half-sweep. (strip_sums_ of one parity are
+        // rewritten only after the next barrier, when every thread has read
+        // them.)
+        double Ly_rate = cell.Ly_rate;
+        double stress_yy = syy;
+        SolveStats local;
+        for (int s = 0; s < stop.max_sweeps && !local.converged; ++s) {
+            // Alternate the direction so that no contact is always updated first.
+            const bool forward = s % 2 == 0;
+            SweepSums total;
+            for (int q = 0; q < parities; ++q) {
+                const int parity = forward ? q : parities - 1 - q;
+                const double dilation_rate = Ly_rate / cell.Ly;
+#pragma omp for schedule(static)
+                for (int t = 0; t < per_parity; ++t) {
+                    const int strip = parity + parities * t;
+                    strip_sums_[strip] = sweep_strip(strip, forward, dilation_rate, dt,
+                                                     stop.penetration_tolerance, grains);
+                }
+                double d_syy = 0.0;
+                for (int t = 0; t < per_parity; ++t) {
+                    const SweepSums& part = strip_sums_[parity + parities * t];
+                    d_syy += part.d_syy;
+                    total.add(part);
+                }
+                Ly_rate += box_gain * d_syy;
+            }
+            local.sweeps = s + 1;
+            local.residual = total.abs_impulse > 0.0 ? total.abs_change / total.abs_impulse : 0.0;
+            stress_yy += total.d_syy;
+            const double change = std::max(std::abs(total.d_syy), std::abs(total.d_sxy));
+            local.stress_change = change > 0.0 ? change / std::max(std::abs(stress_yy), 1e-300) : 0.0;
+            local.max_penetration = std::max(0.0, total.max_violation);
+            if (stop.rule == StoppingRule::Impulse) {
+                local.converged = local.residual < stop.impulse_tolerance;
+            } else {
+                local.converged = local.stress_change <= stop.stress_tolerance &&
+                                  (stop.penetration_tolerance <= 0.0 ||
+                                   local.max_penetration <= 0.0);
+                // The overlaps seen during the sweep were seen before the
+                // later rows of the sweep moved the grains once more: check
+                // them on the final velocities before stopping.
+                if (local.converged && stop.penetration_tolerance > 0.0) {
+                    const double dilation_rate = Ly_rate / cell.Ly;
+#pragma omp for schedule(static)
+                    for (int strip = 0; strip < strips; ++strip)
+                        strip_check_[strip] = verify_strip(strip, dilation_rate, dt,
+                                                           stop.penetration_tolerance, grains);
+                    double worst = 0.0;
+                    for (int strip = 0; strip < strips; ++strip)
+                        worst = std::max(worst, strip_check_[strip]);
+                    local.max_penetration = std::max(0.0, worst);
+                    local.converged = worst <= 0.0;
+                }
+            }
+        }
+#pragma omp master
+        {
+            stats = local;
+            cell.Ly_rate = Ly_rate;
         }
     }
     return stats;
+}
+
+double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains& grains) const {
+    const double dilation_rate = cell.Ly_rate / cell.Ly;
+    double largest_change = 0.0, largest_impulse = 0.0;
+    for (const ContactRow& c : rows_) {
+        const Vec3& n = c.normal;
+        Vec3 u = grains.velocity[c.i] - grains.velocity[c.j];
+        u.x() -= c.image_vx;
+        u.y() += dilation_rate * c.branch_y;
+        u -= (grains.radius[c.i] * grains.spin[c.i] + grains.radius[c.j] * grains.spin[c.j])
+                 .cross(n);
+        const Vec3 r = c.law.update(c.impulse, u, n, c.gap_rate);
+        largest_change = std::max(largest_change, (r - c.impulse).norm());
+        largest_impulse = std::max(largest_impulse, c.impulse.norm());
+    }
+    return largest_impulse > 0.0 ? largest_change / largest_impulse : largest_change;
 }
 
 void ContactSolver::export_warm_start(std::vector<WarmStartEntry>& out) const {
     out.clear();
     for (const ContactRow& c : rows_)
         if (!c.impulse.isZero(0.0)) out.push_back({c.i, c.j, c.image, c.impulse});
+    std::sort(out.begin(), out.end(), [](const WarmStartEntry& a, const WarmStartEntry& b) {
+        return contact_key_less(a.i, a.j, a.image, b.i, b.j, b.image);
+    });
 }
 
 int ContactSolver::active_contacts() const {

@@ -34,7 +34,7 @@ Mat3 stress_tensor(const ContactSolver& solver, const Grains& grains, const Shea
     Mat3 s = Mat3::Zero();
     for (const ContactRow& c : solver.rows()) {
         if (c.impulse.isZero(0.0)) continue;
-        const Vec3 b = c.normal * (c.gap + c.radius_i + c.radius_j);
+        const Vec3 b = c.normal * (c.gap + grains.radius[c.i] + grains.radius[c.j]);
         s.noalias() += b * c.impulse.transpose();
     }
     s /= dt;
@@ -89,7 +89,7 @@ void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
     // it crosses in proportion to the length of branch inside each layer.
     for (const ContactRow& c : solver.rows()) {
         if (c.impulse.isZero(0.0)) continue;
-        const double len = c.gap + c.radius_i + c.radius_j;
+        const double len = c.gap + grains.radius[c.i] + grains.radius[c.j];
         const Vec3 b = c.normal * len;
         const double sxy = b.y() * c.impulse.x() / dt / layer_volume;
         const double syy = b.y() * c.impulse.y() / dt / layer_volume;

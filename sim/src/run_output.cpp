@@ -172,6 +172,7 @@ void write_manifest_json(const std::string& path, const Simulation& sim, const R
     j["git_describe"] = git_describe();
     j["build"] = build_description();
     j["seed"] = sim.config().grains.seed;
+    j["threads"] = sim.solver().threads();
     j["host"] = host_name();
     j["started_at"] = info.started_at;
     j["wall_seconds"] = info.wall_seconds;

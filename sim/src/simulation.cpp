@@ -75,56 +75,75 @@ Simulation::Simulation(const Config& config, Grains grains, ShearedCell cell)
     shear_rate_ = config_.shear_rate();
     solid_volume_ = grains_.solid_volume();
     barostat_.mass = config_.numerics.barostat_mass * std::max(grains_.total_mass(), 1e-300);
+    solver_.set_threads(config_.numerics.threads);
     barostat_.target_pressure = config_.drive.pressure;
     if (config_.numerics.preparation_time <= 0.0) phase_ = Phase::Shear;
     next_sample_strain_ = config_.output.sample_strain;
 }
 
 double Simulation::margin() const {
-    // Largest distance any pair can approach within one step, from the
-    // velocities relative to the local streaming flow (with a factor 2 for
-    // the acceleration the step itself may bring).
+    // Largest distance any pair can approach within one step (with a factor
+    // 2 for the acceleration the step itself may bring), from the velocities
+    // relative to the local streaming flow plus the largest streaming
+    // difference between the layers two touching grains can sit in. Spin is
+    // left out: it moves contact points, not centres.
     const int layers = 20;
     const std::vector<double> stream = layer_mean_vx(grains_, cell_, layers);
-    double fluct = 0.0, spin = 0.0, r_max = 0.0;
+    double fluct = 0.0, r_max = 0.0;
     for (std::size_t i = 0; i < grains_.size(); ++i) {
         Vec3 dv = grains_.velocity[i];
         int l = static_cast<int>(std::floor(grains_.position[i].y() / cell_.Ly * layers));
         l = std::clamp(l, 0, layers - 1);
         dv.x() -= stream[l];
         fluct = std::max(fluct, dv.norm());
-        spin = std::max(spin, grains_.spin[i].norm() * grains_.radius[i]);
         r_max = std::max(r_max, grains_.radius[i]);
     }
-    const double layer_jump = cell_.v_shear / layers;  // streaming difference of adjacent layers
-    const double v_rel = 2.0 * fluct + 2.0 * spin + 2.0 * layer_jump +
+    // Across the Lees–Edwards boundary the layer above the top one is the
+    // bottom one, moving with +v_shear.
+    double jump = std::abs(stream[0] + cell_.v_shear - stream[layers - 1]);
+    for (int l = 0; l + 1 < layers; ++l) jump = std::max(jump, std::abs(stream[l + 1] - stream[l]));
+    const double layer_height = cell_.Ly / layers;
+    const double layers_spanned = std::ceil(2.0 * r_max / layer_height) + 1.0;
+    const double v_rel = 2.0 * fluct + layers_spanned * jump +
                          std::abs(cell_.dilation_rate()) * 2.0 * r_max;
     return std::max(0.01 * config_.grains.radius_min, 2.0 * dt_ * v_rel);
+}
+
+StoppingCriterion Simulation::stopping_criterion() const {
+    if (stopping_override_) return *stopping_override_;
+    const NumericsConfig& n = config_.numerics;
+    StoppingCriterion stop;
+    stop.rule = n.stopping_rule == "impulse" ? StoppingRule::Impulse : StoppingRule::Stress;
+    stop.stress_tolerance = n.stress_tolerance;
+    stop.penetration_tolerance = n.penetration_tolerance * config_.mean_diameter();
+    stop.impulse_tolerance = n.tolerance;
+    stop.max_sweeps = n.max_sweeps;
+    return stop;
 }
 
 StepReport Simulation::step(const StepControl& control) {
     StepReport report;
     auto t_start = Clock::now();
     const double r_max = config_.grains.radius_max;
+    cell_.v_shear = control.shear ? 2.0 * shear_rate_ * cell_.Ly : 0.0;
     // The cutoff may not exceed what three cells per box length allow; a
     // capped margin can only miss a contact for one step (seen as overlap).
     const double shortest = std::min({cell_.Lx, cell_.Ly, cell_.Lz});
-    const double gap_cutoff =
-        std::max(0.0, std::min(margin(), shortest / 3.0 * (1.0 - 1e-9) - 2.0 * r_max));
-    cell_.v_shear = control.shear ? 2.0 * shear_rate_ * cell_.Ly : 0.0;
-    search_.find_pairs(cell_, grains_.position, grains_.radius, 2.0 * r_max + gap_cutoff,
-                       gap_cutoff, pairs_);
-    solver_.build(cell_, grains_, pairs_, friction_, dt_, config_.numerics.overlap_correction,
-                  warm_);
+    const double cutoff_cap = std::max(0.0, shortest / 3.0 * (1.0 - 1e-9) - 2.0 * r_max);
+    const double gap_cutoff = std::min(margin(), cutoff_cap);
+    const double list_cutoff =
+        std::min(gap_cutoff + config_.numerics.skin * config_.mean_diameter(), cutoff_cap);
+    const std::vector<CandidatePair>& pairs =
+        verlet_.candidates(cell_, grains_, gap_cutoff, list_cutoff, r_max);
+    solver_.build(cell_, grains_, pairs, gap_cutoff, friction_, dt_,
+                  config_.numerics.overlap_correction, warm_);
     report.search_seconds = seconds_since(t_start);
 
     auto t_solve = Clock::now();
     BarostatState baro = barostat_;
     baro.enabled = control.barostat;
     if (!control.barostat) cell_.Ly_rate = 0.0;
-    const SolveStats stats =
-        solver_.solve(cell_, grains_, baro, dt_, config_.numerics.tolerance,
-                      config_.numerics.max_sweeps);
+    const SolveStats stats = solver_.solve(cell_, grains_, baro, dt_, stopping_criterion());
     report.solve_seconds = seconds_since(t_solve);
     contact_updates += static_cast<long long>(solver_.rows().size()) * stats.sweeps;
 
@@ -164,6 +183,7 @@ StepReport Simulation::step(const StepControl& control) {
 
     // Positions: explicit update with the new velocities (Moreau–Jean with
     // theta = 1); y follows the box affinely.
+    const ShearedCell cell_before = cell_;
     const double Ly_old = cell_.Ly;
     const double Ly_new = Ly_old + dt_ * cell_.Ly_rate;
     const double stretch = Ly_new / Ly_old;
@@ -177,6 +197,7 @@ StepReport Simulation::step(const StepControl& control) {
     std::vector<WrapCount> wraps(grains_.size());
     for (std::size_t i = 0; i < grains_.size(); ++i)
         wraps[i] = cell_.wrap(grains_.position[i], grains_.velocity[i]);
+    verlet_.advance(cell_before, grains_, dt_, Ly_new);
     relabel(warm_, wraps, offset_wraps);
     report.other_seconds = seconds_since(t_other);
 

@@ -8,6 +8,7 @@
 using namespace granular;
 using granular::testing::cube;
 using granular::testing::frozen_box;
+using granular::testing::impulse_rule;
 using granular::testing::make_config;
 
 namespace {
@@ -54,14 +55,14 @@ TEST(Conservation, ContactSolveConservesMomentumAndDissipatesEnergy) {
     ASSERT_GT(pairs.size(), 10u);
     FrictionField mu{0.4, 0.4, 1.0};
     ContactSolver solver;
-    solver.build(cell, g, pairs, mu, 0.1, 0.2, {});
+    solver.build(cell, g, pairs, 0.5, mu, 0.1, 0.2, {});
     Vec3 p_before = Vec3::Zero();
     for (std::size_t i = 0; i < g.size(); ++i) p_before += g.mass(i) * g.velocity[i];
     const double e_before = kinetic_energy(g);
     ShearedCell c = cell;
     BarostatState off;
     off.enabled = false;
-    const SolveStats st = solver.solve(c, g, off, 0.1, 1e-12, 10000);
+    const SolveStats st = solver.solve(c, g, off, 0.1, impulse_rule(1e-12, 10000));
     EXPECT_TRUE(st.converged);
     Vec3 p_after = Vec3::Zero();
     for (std::size_t i = 0; i < g.size(); ++i) p_after += g.mass(i) * g.velocity[i];
@@ -90,12 +91,12 @@ TEST(Conservation, AngularMomentumOfAnIsolatedTouchingPair) {
     std::vector<CandidatePair> pairs;
     search.find_pairs(cell, g.position, g.radius, 3.0, 0.3, pairs);
     ContactSolver solver;
-    solver.build(cell, g, pairs, FrictionField{0.3, 0.3, 1.0}, 0.1, 0.2, {});
+    solver.build(cell, g, pairs, 0.3, FrictionField{0.3, 0.3, 1.0}, 0.1, 0.2, {});
     const Vec3 before = angular(g);
     ShearedCell c = cell;
     BarostatState off;
     off.enabled = false;
-    solver.solve(c, g, off, 0.1, 1e-14, 100);
+    solver.solve(c, g, off, 0.1, impulse_rule(1e-14, 100));
     ASSERT_GT(solver.active_contacts(), 0);
     EXPECT_NEAR((angular(g) - before).norm(), 0.0, 1e-12);
 }
@@ -108,7 +109,7 @@ TEST_P(Translation, ShiftingAllGrainsChangesNothing) {
     const int axis = GetParam();
     const double L = 12.0, shift = 3.7;
     const Config cfg =
-        make_config("[numerics]\ndt = 0.05\ntolerance = 1e-13\nmax_sweeps = 20000\n", 60, 0.3);
+        make_config("[numerics]\ndt = 0.05\nstopping_rule = \"impulse\"\ntolerance = 1e-13\nmax_sweeps = 20000\n", 60, 0.3);
     Grains a = random_grains(60, L, 11, 1.0);
     Grains b = a;
     ShearedCell cell = cube(L);

@@ -29,4 +29,13 @@ inline StepControl frozen_box() {
     return s;
 }
 
+// The impulse stopping rule with a given tolerance and sweep limit.
+inline StoppingCriterion impulse_rule(double tolerance, int max_sweeps) {
+    StoppingCriterion stop;
+    stop.rule = StoppingRule::Impulse;
+    stop.impulse_tolerance = tolerance;
+    stop.max_sweeps = max_sweeps;
+    return stop;
+}
+
 }  // namespace granular::testing

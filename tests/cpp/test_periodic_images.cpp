@@ -11,7 +11,7 @@ using granular::testing::make_config;
 namespace {
 const Config& cfg() {
     static const Config c =
-        make_config("[numerics]\ndt = 0.1\ntolerance = 1e-12\nmax_sweeps = 100\n", 2, 0.5);
+        make_config("[numerics]\ndt = 0.1\nstopping_rule = \"impulse\"\ntolerance = 1e-12\nmax_sweeps = 100\n", 2, 0.5);
     return c;
 }
 
@@ -137,7 +137,7 @@ TEST(LeesEdwards, ContactPersistsWhenAGrainCrossesTheBoundary) {
     // leaves the pair's motion alone.
     g.add(Vec3(3.0, 8.0, 3.0), 1.0);
     g.velocity[2] = Vec3(0.0, -0.05, 0.0);
-    Config c = make_config("[numerics]\ndt = 0.1\ntolerance = 1e-10\nmax_sweeps = 100\n", 3, 0.5);
+    Config c = make_config("[numerics]\ndt = 0.1\nstopping_rule = \"impulse\"\ntolerance = 1e-10\nmax_sweeps = 100\n", 3, 0.5);
     Simulation s(c, g, cell);
     s.step(frozen_box());
     ASSERT_LT(s.grains().position[0].y(), 1.0);  // wrapped to the bottom

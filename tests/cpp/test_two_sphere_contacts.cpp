@@ -13,7 +13,7 @@ namespace {
 
 Simulation two_spheres(const Vec3& lower_velocity, const Vec3& upper_velocity, double gap,
                        double friction) {
-    const Config cfg = make_config("[numerics]\ndt = 0.1\ntolerance = 1e-12\nmax_sweeps = 100\n", 2,
+    const Config cfg = make_config("[numerics]\ndt = 0.1\nstopping_rule = \"impulse\"\ntolerance = 1e-12\nmax_sweeps = 100\n", 2,
                                    friction);
     Grains g;
     g.add(Vec3(10.0, 10.0, 10.0), 1.0);

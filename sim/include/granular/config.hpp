@@ -44,11 +44,21 @@ struct DriveConfig {
 struct NumericsConfig {
     std::optional<double> dt;
     double dt_scale = 0.05;
-    double tolerance = 1e-3;
+    // Stopping rule of the Gauss–Seidel iteration: "stress" (default) or
+    // "impulse" (the rule of versions <= 0.2, with `tolerance`).
+    std::string stopping_rule = "stress";
+    double stress_tolerance = 1e-3;       // per-sweep relative change of the stress sums
+    double penetration_tolerance = 5e-4;  // predicted overlap after the step, in mean diameters
+    double tolerance = 1e-3;              // impulse rule: sum|dR| / sum|R| per sweep
     int max_sweeps = 500;
+    double skin = 0.1;  // Verlet skin, in mean diameters (0: new list every step)
     double barostat_mass = 0.1;
     double overlap_correction = 0.2;
     double preparation_time = 100.0;
+    // Threads of the contact solve. The sweep order does not depend on it,
+    // so results are bit-identical for any value; it is an execution
+    // setting (recorded in manifest.json), not part of the resolved config.
+    int threads = 1;
 };
 
 struct OutputConfig {

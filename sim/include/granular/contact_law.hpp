@@ -24,21 +24,30 @@ struct ContactLaw {
     double inv_a_tangential;  // 1 / a_t
     double friction;          // Coulomb mu (static = dynamic)
 
-    // gap_rate: gap / dt (gap before the step; a contact may push only if it
-    // would close within the step).
+    // The same local problem, written as a correction of the contact's
+    // current impulse: `u` is the relative velocity with every impulse
+    // (this contact's own included) applied. Because W is diagonal in the
+    // contact frame, u_free = u - W impulse needs no matrix: the normal and
+    // tangential parts are corrected with 1/a_n and 1/a_t separately.
     // Returns the impulse with normal part >= 0, |tangential| <= mu * normal,
     // and complementarity: zero impulse if the gap stays open.
-    Vec3 solve(const Vec3& u_free, const Vec3& normal, double gap_rate) const {
-        const double un_free = u_free.dot(normal);
-        const double un_target = un_free + gap_rate;
-        if (un_target >= 0.0) return Vec3::Zero();
-        const double rn = -un_target * inv_a_normal;
-        const Vec3 ut_free = u_free - un_free * normal;
-        Vec3 rt = -inv_a_tangential * ut_free;
+    Vec3 update(const Vec3& impulse, const Vec3& u, const Vec3& normal, double gap_rate) const {
+        const double un = u.dot(normal);
+        const double rn_old = impulse.dot(normal);
+        const double rn = rn_old - (un + gap_rate) * inv_a_normal;
+        if (rn <= 0.0) return Vec3::Zero();
+        Vec3 rt = (impulse - rn_old * normal) - inv_a_tangential * (u - un * normal);
         const double rt_norm2 = rt.squaredNorm();
         const double limit = friction * rn;
         if (rt_norm2 > limit * limit) rt *= limit / std::sqrt(rt_norm2);
         return rn * normal + rt;
+    }
+
+    // gap_rate: gap / dt (gap before the step; a contact may push only if it
+    // would close within the step). u_free: relative velocity without this
+    // contact's impulse.
+    Vec3 solve(const Vec3& u_free, const Vec3& normal, double gap_rate) const {
+        return update(Vec3::Zero(), u_free, normal, gap_rate);
     }
 
     // W R for this contact (used to remove a contact's own old impulse).

@@ -1,10 +1,23 @@
 #pragma once
 // Non-linear Gauss–Seidel over all contacts of one Moreau–Jean step, with the
-// barostat's box velocity as one more unknown updated inside the sweep.
+// barostat's box velocity as one more unknown.
+//
+// The sweep is organised for speed without changing the fixed point:
+//  - rows are grouped into strips in z (see sweep_schedule.hpp); strips of
+//    one parity touch disjoint grains, so they are swept concurrently, and
+//    the order is fixed by the geometry alone, so the result does not depend
+//    on the number of threads;
+//  - inside a strip no grain recurs among consecutive rows, so an update
+//    never waits for the store of the previous one;
+//  - the box velocity is held fixed during a half-sweep (one parity) and
+//    changed once by the summed contributions. At the fixed point every
+//    contribution vanishes, so the solution is that of the fully sequential
+//    sweep.
 #include "granular/contact_law.hpp"
 #include "granular/grains.hpp"
 #include "granular/neighbor_search.hpp"
 #include "granular/sheared_cell.hpp"
+#include "granular/sweep_schedule.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -25,26 +38,46 @@ struct FrictionField {
     }
 };
 
-// Everything the sweep needs about one contact, stored together for locality.
+// One contact of the step. The first 64 bytes are what every update reads
+// and writes; per-grain data (masses, radii) is read from the grain arrays.
 struct ContactRow {
     int32_t i, j;
-    ImageShift image;
-    Vec3 normal;   // unit, from the image of j towards i
-    Vec3 impulse;  // on i (minus on j), over the step
+    Vec3 normal;           // unit, from the image of j towards i
+    Vec3 impulse;          // on i (minus on j), over the step
     double branch_y;       // y component of the branch vector (dilation term)
     double image_vx;       // k_y * v_shear: x velocity of j's image
-    double radius_i, radius_j;
-    double inv_mass_i, inv_mass_j;
-    double spin_gain_i, spin_gain_j;  // R / I: spin change per unit (n x impulse)
-    double a_normal, a_tangential;
-    ContactLaw law;
-    double gap;       // before the step (negative: overlap)
-    double gap_rate;  // gap target per dt (see overlap_correction)
+    ContactLaw law;        // 1/a_n, 1/a_t, mu
+    double gap_rate;       // gap target per dt (see overlap_correction)
+    double gap;            // before the step (negative: overlap)
+    ImageShift image;
+};
+
+// How the iteration decides that a step's contact problem is solved.
+enum class StoppingRule {
+    // Per-sweep relative change of the stress sums sum b_y R_y (sigma_yy and
+    // the box force) and sum b_y R_x (sigma_xy) below `stress_tolerance`,
+    // and no contact predicted to end the step overlapping by more than
+    // `penetration_tolerance` (a length), or, if it started deeper, by more
+    // than the overlap it is corrected to.
+    Stress,
+    // sum |dR| / sum |R| over one sweep below `impulse_tolerance` (the rule
+    // of simulator versions <= 0.2).
+    Impulse,
+};
+
+struct StoppingCriterion {
+    StoppingRule rule = StoppingRule::Stress;
+    double stress_tolerance = 1e-3;
+    double penetration_tolerance = 0.0;  // length; <= 0: not checked
+    double impulse_tolerance = 1e-3;
+    int max_sweeps = 500;
 };
 
 struct SolveStats {
     int sweeps = 0;
-    double residual = 0.0;  // last sweep's sum|dR| / sum|R|
+    double residual = 0.0;        // last sweep's sum|dR| / sum|R|
+    double stress_change = 0.0;   // last sweep's max(|d S_yy|, |d S_xy|) / |S_yy|
+    double max_penetration = 0.0; // last sweep's largest predicted overlap beyond the allowed one
     bool converged = false;
 };
 
@@ -62,29 +95,65 @@ struct BarostatState {
 
 class ContactSolver {
 public:
-    // Contact rows from candidate pairs; impulses warm-started from `previous`
-    // (matched by pair and image; both lists sorted by (i, j, image)).
+    // Contact rows from candidate pairs whose gap is below `gap_cutoff`
+    // (the image of each pair is the nearest one, recomputed here); impulses
+    // warm-started from `previous` (sorted by (i, j, image); `pairs` sorted
+    // by (i, j)).
     void build(const ShearedCell& cell, const Grains& grains,
-               const std::vector<CandidatePair>& pairs, const FrictionField& friction,
-               double dt, double overlap_correction,
+               const std::vector<CandidatePair>& pairs, double gap_cutoff,
+               const FrictionField& friction, double dt, double overlap_correction,
                const std::vector<WarmStartEntry>& previous);
 
-    // Gauss–Seidel until sum|dR|/sum|R| < tolerance or max_sweeps. Updates
+    // Gauss–Seidel until the stopping criterion holds or max_sweeps. Updates
     // grain velocities/spins in place (they enter as free velocities) and
     // cell.Ly_rate (enters as the previous box velocity).
-    SolveStats solve(ShearedCell& cell, Grains& grains, const BarostatState& barostat,
-                     double dt, double tolerance, int max_sweeps);
+    SolveStats solve(ShearedCell& cell, Grains& grains, const BarostatState& barostat, double dt,
+                     const StoppingCriterion& stop);
+
+    void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+    int threads() const { return threads_; }
 
     const std::vector<ContactRow>& rows() const { return rows_; }
+    const SweepSchedule& schedule() const { return schedule_; }
+    // Active rows, sorted by (i, j, image).
     void export_warm_start(std::vector<WarmStartEntry>& out) const;
 
     int active_contacts() const;  // rows carrying a non-zero impulse
     double max_overlap() const;   // largest -gap (0 if none)
 
+    // Largest change any row's local solve would still make, relative to the
+    // largest impulse: 0 at an exact fixed point (used by tests).
+    double fixed_point_residual(const ShearedCell& cell, const Grains& grains) const;
+
 private:
-    void sweep_range(int begin, int end, int step, ShearedCell& cell, Grains& grains,
-                     double box_gain, double& sum_change, double& sum_impulse);
+    struct SweepSums {
+        double d_syy = 0.0, d_sxy = 0.0;        // change of sum b_y R_y, sum b_y R_x
+        double abs_change = 0.0, abs_impulse = 0.0;
+        double max_violation = 0.0;             // excess overlap after the step, before each update
+        void add(const SweepSums& o);
+    };
+    SweepSums sweep_strip(int strip, bool forward, double dilation_rate, double dt,
+                          double penetration_tolerance, Grains& grains);
+    // Largest excess overlap of a strip's rows on the current velocities.
+    double verify_strip(int strip, double dilation_rate, double dt, double penetration_tolerance,
+                        const Grains& grains) const;
+    void prepare_grain_data(const Grains& grains);
+
     std::vector<ContactRow> rows_;
+    std::vector<ContactRow> scratch_;
+    SweepSchedule schedule_;
+    // 1/m, radius and R/I per grain, packed so that one update reads them
+    // from one place.
+    struct GrainLever {
+        double inv_mass, radius, spin_gain;
+    };
+    std::vector<GrainLever> lever_;
+    std::vector<SweepSums> strip_sums_;
+    std::vector<double> strip_check_;
+    // Scratch of build(): per-row strip and grains, and the sweep order.
+    std::vector<int> row_strip_, order_;
+    std::vector<int32_t> row_i_, row_j_;
+    int threads_ = 1;
 };
 
 // Lexicographic order used for warm-start matching.

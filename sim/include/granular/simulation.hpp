@@ -7,7 +7,9 @@
 #include "granular/neighbor_search.hpp"
 #include "granular/observables.hpp"
 #include "granular/sheared_cell.hpp"
+#include "granular/verlet_list.hpp"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,9 +67,17 @@ public:
     const LayerProfile& profile() const { return profile_; }
 
     const Config& config() const { return config_; }
-    Grains& grains() { return grains_; }
+    // Mutable access means the caller may move grains: the kept pair list
+    // is dropped.
+    Grains& grains() {
+        verlet_.invalidate();
+        return grains_;
+    }
     const Grains& grains() const { return grains_; }
-    ShearedCell& cell() { return cell_; }
+    ShearedCell& cell() {
+        verlet_.invalidate();
+        return cell_;
+    }
     const ShearedCell& cell() const { return cell_; }
     double dt() const { return dt_; }
     double solid_fraction() const { return grains_.solid_volume() / cell_.volume(); }
@@ -75,6 +85,12 @@ public:
     double total_sweeps() const { return total_sweeps_; }
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
+    const VerletList& pair_list() const { return verlet_; }
+    void set_threads(int threads) { solver_.set_threads(threads); }
+    // For convergence studies: solve the next steps with another stopping
+    // criterion than the config's (the state, dt and warm start are kept).
+    void set_stopping_criterion(const StoppingCriterion& stop) { stopping_override_ = stop; }
+    StoppingCriterion stopping_criterion() const;
 
     // Timing totals (seconds) of the parts of a step.
     double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
@@ -91,11 +107,11 @@ private:
     Config config_;
     Grains grains_;
     ShearedCell cell_;
-    NeighborSearch search_;
+    std::optional<StoppingCriterion> stopping_override_;
+    VerletList verlet_;
     ContactSolver solver_;
     FrictionField friction_;
     BarostatState barostat_;
-    std::vector<CandidatePair> pairs_;
     std::vector<WarmStartEntry> warm_;
     double dt_ = 0.0;
     double shear_rate_ = 0.0;

@@ -1,0 +1,50 @@
+#pragma once
+// The order in which a Gauss–Seidel sweep visits the contact rows.
+//
+// Rows are grouped into `strips` slabs of equal width in z, by the z of the
+// contact's midpoint. Every grain a row touches lies within half a contact
+// reach of that midpoint, so when each strip is at least one reach wide, two
+// strips of the same parity (0, 2, 4, ... or 1, 3, 5, ...) share no grain and
+// can be swept at the same time without changing the result. The strip count
+// follows from the box alone, never from the number of threads, so the
+// sweep order, and with it every number the simulator writes, is the same
+// for any thread count.
+//
+// Inside a strip the rows are ordered so that no grain appears twice among
+// `kSweepWindow` consecutive rows: an update then never has to wait for the
+// velocity that the previous update has just stored.
+#include <cstdint>
+#include <vector>
+
+namespace granular {
+
+// Consecutive rows that touch distinct grains (8 grains for 4 rows).
+constexpr int kSweepWindow = 4;
+// Largest number of strips; more would only add bookkeeping.
+constexpr int kMaxStrips = 16;
+
+struct SweepSchedule {
+    int strips = 1;
+    std::vector<int> strip_begin{0, 0};  // rows of strip s: [strip_begin[s], strip_begin[s+1])
+    int window_conflicts = 0;            // rows placed next to a row of the same grain
+
+    int parities() const { return strips > 1 ? 2 : 1; }
+    int begin(int s) const { return strip_begin[s]; }
+    int end(int s) const { return strip_begin[s + 1]; }
+};
+
+// Even number of strips, each at least `reach` wide, at most kMaxStrips; 1
+// when Lz holds fewer than two reaches.
+int strip_count(double Lz, double reach);
+
+// Strip of a height z (any real z; periodic in Lz).
+int strip_of(double z, double Lz, int strips);
+
+// From each row's strip and grains, the sweep order: order[k] is the input
+// row placed at position k. Rows of one strip are contiguous; within a strip
+// the input order is kept as far as the window rule allows.
+void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
+                   const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
+                   std::vector<int>& order);
+
+}  // namespace granular

@@ -1,0 +1,93 @@
+#include "granular/sweep_schedule.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular {
+
+int strip_count(double Lz, double reach) {
+    const int fit = reach > 0.0 ? static_cast<int>(std::floor(Lz / reach)) : kMaxStrips;
+    if (fit < 2) return 1;
+    return std::min(fit - fit % 2, kMaxStrips);
+}
+
+int strip_of(double z, double Lz, int strips) {
+    double s = z / Lz;
+    s -= std::floor(s);
+    const int k = static_cast<int>(s * strips);
+    return k >= strips ? strips - 1 : k;
+}
+
+namespace {
+
+// How far ahead the ordering looks for a row that fits the window; rows of
+// one grain come in runs of about the coordination number, so a short
+// look-ahead always finds one in a packing.
+constexpr int kLookAhead = 64;
+
+// Greedy: take the first pending row that shares no grain with the last
+// kSweepWindow - 1 rows placed; if none within the look-ahead, the first
+// pending row (counted as a conflict).
+void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
+                const std::vector<int32_t>& gj, std::vector<char>& used, int* out,
+                int& conflicts) {
+    int head = 0;
+    for (int placed = 0; placed < n; ++placed) {
+        int pick = -1;
+        int scanned = 0;
+        for (int k = head; k < n && scanned < kLookAhead; ++k) {
+            if (used[k]) continue;
+            ++scanned;
+            const int32_t a = gi[rows[k]], b = gj[rows[k]];
+            bool clash = false;
+            for (int back = 1; back < kSweepWindow && back <= placed; ++back) {
+                const int r = out[placed - back];
+                if (gi[r] == a || gi[r] == b || gj[r] == a || gj[r] == b) {
+                    clash = true;
+                    break;
+                }
+            }
+            if (!clash) {
+                pick = k;
+                break;
+            }
+        }
+        if (pick < 0) {
+            pick = head;
+            ++conflicts;
+        }
+        used[pick] = 1;
+        out[placed] = rows[pick];
+        while (head < n && used[head]) ++head;
+    }
+}
+
+}  // namespace
+
+void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
+                   const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
+                   std::vector<int>& order) {
+    const int n = static_cast<int>(strip.size());
+    schedule.strips = strips;
+    schedule.window_conflicts = 0;
+    schedule.strip_begin.assign(strips + 1, 0);
+    for (int k = 0; k < n; ++k) ++schedule.strip_begin[strip[k] + 1];
+    for (int s = 0; s < strips; ++s) schedule.strip_begin[s + 1] += schedule.strip_begin[s];
+    // Stable counting sort by strip.
+    std::vector<int> by_strip(n);
+    {
+        std::vector<int> fill(schedule.strip_begin.begin(), schedule.strip_begin.end() - 1);
+        for (int k = 0; k < n; ++k) by_strip[fill[strip[k]]++] = k;
+    }
+    order.resize(n);
+    std::vector<char> used(n, 0);
+    for (int s = 0; s < strips; ++s) {
+        const int b = schedule.strip_begin[s], e = schedule.strip_begin[s + 1];
+        interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, order.data() + b,
+                   schedule.window_conflicts);
+        // `used` is indexed by position within the strip: clear what this strip set.
+        std::fill(used.begin(), used.begin() + (e - b), 0);
+    }
+}
+
+}  // namespace granular
