@@ -38,10 +38,16 @@ def prepare(paths):
     return state == cache.PARTIAL
 
 
-def command(binary, paths, resume):
-    """The simulator command line of a run (absolute paths: any working folder)."""
+def command(binary, paths, resume, threads=1):
+    """The simulator command line of a run (absolute paths: any working folder).
+
+    `--threads` changes neither the results nor the resolved config (the
+    simulator keeps it out of both), so a run may resume with another count.
+    """
     line = [os.path.abspath(binary), "--config", str(paths.config_file.resolve()),
             "--out", str(paths.final.resolve())]
+    if threads != 1:
+        line.append(f"--threads={threads}")
     if resume:
         line.append("--resume")
     return line

@@ -49,6 +49,9 @@ def _run_options(run):
                      help="only say what would run and why (same as `status`)")
     run.add_argument("--wait-lock", action="store_true",
                      help="wait for another `pipeline run` on these results instead of refusing")
+    run.add_argument("--threads", type=int, default=1,
+                     help="threads per simulation (simulator --threads; on Slurm also "
+                          "--cpus-per-task; default 1)")
     slurm = run.add_argument_group("Slurm executor (--executor slurm)")
     slurm.add_argument("--wait", action="store_true",
                        help="block, with a progress line, until the submitted arrays end")
@@ -57,8 +60,6 @@ def _run_options(run):
     slurm.add_argument("--time", help="wall time of every task, HH:MM:SS "
                                       "(default: from the cost estimate)")
     slurm.add_argument("--mem", help="memory of every task, e.g. 2G (default: from the grains)")
-    slurm.add_argument("--threads", type=int, default=1,
-                       help="CPUs per task (sbatch --cpus-per-task, OMP_NUM_THREADS; default 1)")
     slurm.add_argument("--sbatch-arg", action="append", default=[], metavar="ARG",
                        help="extra sbatch option, passed through unchanged (repeatable)")
 
@@ -143,7 +144,7 @@ def command_run(args, profile, runs, version):
 
 def _make_executor(args, profile, runs, version):
     if args.executor == "local":
-        return LocalExecutor(args.binary, args.jobs)
+        return LocalExecutor(args.binary, args.jobs, args.threads)
     finished = status_view.finished_runs(profile, runs, version, args.results)
     rate, _ = cost.rate_and_source(finished)
     options = SlurmOptions(partition=args.partition, account=args.account, time=args.time,

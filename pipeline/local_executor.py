@@ -31,9 +31,11 @@ class LocalExecutor(Executor):
     name = "local"
     detaches = False
 
-    def __init__(self, binary, slots, grace=INTERRUPT_GRACE_SECONDS, popen=subprocess.Popen):
+    def __init__(self, binary, slots, threads=1, grace=INTERRUPT_GRACE_SECONDS,
+                 popen=subprocess.Popen):
         self.binary = binary
         self.slots = slots
+        self.threads = threads
         self.grace = grace
         self.popen = popen          # replaceable, for fault-injection tests
         self.queue = []
@@ -47,7 +49,7 @@ class LocalExecutor(Executor):
 
     def _start(self, job):
         resume = attempt.prepare(job.paths)
-        line = attempt.command(self.binary, job.paths, resume)
+        line = attempt.command(self.binary, job.paths, resume, self.threads)
         log = open(job.paths.log_file, "a")
         try:
             attempt.write_header(log, line)

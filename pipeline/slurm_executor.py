@@ -115,7 +115,7 @@ class SlurmExecutor(Executor):
         name = f"gs-{self.profile_dir.name}-{time.strftime('%Y%m%dT%H%M%S')}-{index}"
         tasks_file = self.jobs_folder / f"{name}.json"
         tasks_file.write_text(json.dumps({
-            "binary": self.binary,
+            "binary": self.binary, "threads": self.options.threads,
             "tasks": [{"set_dir": str(job.paths.set_dir.resolve()), "hash": job.key,
                        "name": job.name} for job in jobs]}, indent=1) + "\n")
         script = self.jobs_folder / f"{name}.sh"

@@ -57,18 +57,16 @@ def main(argv):
     signal.signal(signal.SIGTERM, lambda signum, frame: signalled.append(signum))
 
     resume = attempt.prepare(paths)
-    line = attempt.command(spec["binary"], paths, resume)
-    cpus = os.environ.get("SLURM_CPUS_PER_TASK", "1")
-    environment = dict(os.environ)
-    environment.setdefault("OMP_NUM_THREADS", cpus)
+    threads = spec.get("threads", 1)
+    line = attempt.command(spec["binary"], paths, resume, threads)
     # The step appends to the log itself, as the local executor's child does:
     # srun's own output path buffers until a newline, and the simulator's
     # progress reports end with a carriage return only.
-    step = ["srun", "--ntasks=1", "--nodes=1", f"--cpus-per-task={cpus}", "--input=none",
+    step = ["srun", "--ntasks=1", "--nodes=1", f"--cpus-per-task={threads}", "--input=none",
             "/bin/sh", "-c", 'exec "$@" >> "$0" 2>&1', str(paths.log_file), *line]
     with open(paths.log_file, "a") as log:
         attempt.write_header(log, line, where)
-    returncode = subprocess.call(step, env=environment, stdin=subprocess.DEVNULL)
+    returncode = subprocess.call(step, stdin=subprocess.DEVNULL)
     with open(paths.log_file, "a") as log:
         attempt.write_footer(log, returncode, where)
     print(f"simulator exit status {returncode}", flush=True)

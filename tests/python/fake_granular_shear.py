@@ -56,6 +56,7 @@ def parse_arguments(argv):
     parser.add_argument("--set", action="append", default=[])
     parser.add_argument("--resume", action="store_true")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--version", action="store_true")
     return parser.parse_args(argv)
 

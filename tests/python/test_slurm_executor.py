@@ -221,18 +221,25 @@ def test_time_limit_warning_checkpoints_and_the_requeued_task_resumes(slurm_clus
     # before the time limit, without cancelling the job.
     results = tmp_path / "results"
     env = {"FAKE_GS_SLEEP": "0.2"}
-    submitted = slurm_run(fake_binary, results, "--only", "systems", env=env)
+    submitted = slurm_run(fake_binary, results, "--only", "systems", "--threads", "2", env=env)
     assert submitted.returncode == 0, submitted.stderr
     task = our_tasks(results)[0]
     state = SlurmState(results / "smoke")
     digest = state.submissions[0]["tasks"][0]
+    assert "--cpus-per-task=2" in state.submissions[0]["sbatch"]
     log = results / "smoke" / "systems" / f"{digest}.log"
     wait_for(lambda: log.is_file() and "strain 0.0" in log.read_text(), 120,
              "the task to start shearing")
-    slurm("scancel", "--signal=TERM", task)
+    # scancel retries its signal while the job is being requeued ("Job can
+    # not be altered now"), so it is not waited for: the requeue is.
+    signaller = subprocess.Popen(["scancel", "--signal=TERM", task])
+    try:
+        wait_for(lambda: "requeueing" in next((results / "smoke" / "slurm" / "logs").glob(
+            f"{task}.out")).read_text(), 120, "the task to requeue itself")
+    finally:
+        signaller.kill()
+        signaller.wait()
     # Slurm makes a requeued job eligible only 2 minutes later; start it now.
-    wait_for(lambda: "requeueing" in next((results / "smoke" / "slurm" / "logs").glob(
-        f"{task}.out")).read_text(), 120, "the task to requeue itself")
     array_id = task.split("_")[0]
     job_id = wait_for(lambda: slurm("squeue", "--noheader", "--array", "--states=PENDING",
                                     f"--jobs={array_id}", "--format=%A").split()[0:1],
@@ -242,6 +249,6 @@ def test_time_limit_warning_checkpoints_and_the_requeued_task_resumes(slurm_clus
     assert waited.returncode == 0, waited.stderr
     headers = [line for line in log.read_text().splitlines()
                if line.startswith("=== pipeline") and "exit status" not in line]
-    assert len(headers) == 2 and headers[-1].endswith("--resume")
+    assert len(headers) == 2 and headers[-1].endswith("--threads=2 --resume")
     assert "exit status 3" in log.read_text()
     assert cache.state_of(cache.RunPaths(log.parent, digest)) == cache.DONE
