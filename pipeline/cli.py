@@ -163,7 +163,7 @@ def _run_locked(args, profile, runs, version):
         return EXIT_FAILED
     for line in runner.summary_lines(result, len(runs), executor.name):
         print(line, file=sys.stderr)
-    if result.interrupted:
+    if result.interrupted or result.detached:
         return EXIT_INTERRUPTED
     return 0 if result.ok else EXIT_FAILED
 

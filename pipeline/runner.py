@@ -44,7 +44,8 @@ class BatchResult:
     submitted: list = dataclasses.field(default_factory=list)  # jobs handed over now
     adopted: list = dataclasses.field(default_factory=list)    # (job, description)
     waiting: list = dataclasses.field(default_factory=list)    # jobs still going at the end
-    interrupted: bool = False
+    interrupted: bool = False   # Ctrl-C: local simulations stopped with checkpoints
+    detached: bool = False      # Ctrl-C while waiting for Slurm: the tasks go on
 
     @property
     def ok(self):
@@ -157,6 +158,7 @@ def _watch(jobs, executor, result, total, stop, status, poll_interval):
         status.event(f"stopped waiting; {len(outstanding)} run(s) go on under {executor.name} "
                      f"(`pipeline status` follows them, run the same command to wait again)")
         result.waiting = list(outstanding.values())
+        result.detached = True
         return
     status.event(f"interrupted: stopping {len(outstanding)} simulation(s) "
                  f"(they checkpoint; run the same command again to resume; "
@@ -210,7 +212,8 @@ def summary_lines(result, total, executor_name="local"):
         if result.waiting:
             counts.append(f"{len(result.waiting)} still queued or running")
     counts.append(f"{len(result.failed)} failed")
-    lines = [f"{total} runs: " + ", ".join(counts) + (", interrupted" if result.interrupted else "")]
+    ending = ", interrupted" if result.interrupted else ", stopped waiting" if result.detached else ""
+    lines = [f"{total} runs: " + ", ".join(counts) + ending]
     for job, reason in result.failed:
         lines.append(f"  failed {job.name}: {reason}")
         lines.append(f"    log: {job.paths.log_file}")

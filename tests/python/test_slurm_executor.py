@@ -10,7 +10,9 @@ import json
 import os
 import pathlib
 import re
+import signal
 import subprocess
+import sys
 import time
 
 import pytest
@@ -177,6 +179,20 @@ def test_second_invocation_while_queued_submits_nothing(slurm_cluster, tmp_path,
     status = run_pipeline("status", "--profile", "smoke", "--only", "friction",
                           "--binary", fake_binary, "--results", results)
     assert sum(line.strip().startswith("queued") for line in status.stdout.splitlines()) == 4
+
+    # --wait on them; Ctrl-C stops the waiting, not the tasks.
+    waiting = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "friction",
+         "--executor", "slurm", "--wait", "--binary", str(fake_binary), "--results", str(results)],
+        cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: (results / "smoke" / "run.lock").read_text().strip() == str(waiting.pid),
+             30, "the waiting run to take the lock")
+    waiting.send_signal(signal.SIGINT)
+    _, stderr = waiting.communicate(timeout=60)
+    assert waiting.returncode == 130, stderr
+    assert "stopped waiting; 4 run(s) go on under slurm" in stderr
+    queued = slurm("squeue", "--noheader", "--array", "--format=%i %T")
+    assert all(f"{task} PENDING" in queued for task in tasks), queued
     cancelled = run_pipeline("cancel", "--profile", "smoke", "--only", "friction",
                              "--binary", fake_binary, "--results", results)
     assert cancelled.returncode == 0 and "cancelled 4 Slurm task(s)" in cancelled.stdout
