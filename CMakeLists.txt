@@ -85,9 +85,13 @@ if(GRANULAR_TESTS)
     tests/cpp/test_barostat.cpp
     tests/cpp/test_config.cpp
     tests/cpp/test_observables.cpp
-    tests/cpp/test_sheared_packing.cpp)
+    tests/cpp/test_sheared_packing.cpp
+    tests/cpp/test_solver_engine.cpp)
   target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)
-  gtest_discover_tests(granular-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Passive waiting: ctest runs tests side by side, and spinning OpenMP
+  # threads on an oversubscribed machine make barriers take milliseconds.
+  gtest_discover_tests(granular-tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
   add_test(NAME cli_end_to_end
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cpp/cli_test.sh $<TARGET_FILE:granular-shear>)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)

@@ -105,7 +105,7 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_);
     rows_.resize(scratch_.size());
     for (std::size_t k = 0; k < order_.size(); ++k) rows_[k] = scratch_[order_[k]];
-    strip_sums_.assign(strips, SweepSums{});
+    strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);
 }
 
@@ -198,9 +198,9 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         // Every thread keeps its own copy of the box velocity and of the
         // sums, and updates them from the same strip sums in the same order:
         // the copies are identical, and the only synchronisation is the
-        // barrier that ends each half-sweep. (strip_sums_ of one parity are
-        // rewritten only after the next barrier, when every thread has read
-        // them.)
+        // barrier that ends each half-sweep. The strip sums are kept in two
+        // buffers by sweep parity: a buffer is rewritten two sweeps later,
+        // after barriers that every thread passes only once it has read it.
         double Ly_rate = cell.Ly_rate;
         double stress_yy = syy;
         SolveStats local;
@@ -208,18 +208,19 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
             // Alternate the direction so that no contact is always updated first.
             const bool forward = s % 2 == 0;
             SweepSums total;
+            SweepSums* sums = strip_sums_.data() + (s % 2) * strips;
             for (int q = 0; q < parities; ++q) {
                 const int parity = forward ? q : parities - 1 - q;
                 const double dilation_rate = Ly_rate / cell.Ly;
 #pragma omp for schedule(static)
                 for (int t = 0; t < per_parity; ++t) {
                     const int strip = parity + parities * t;
-                    strip_sums_[strip] = sweep_strip(strip, forward, dilation_rate, dt,
-                                                     stop.penetration_tolerance, grains);
+                    sums[strip] = sweep_strip(strip, forward, dilation_rate, dt,
+                                              stop.penetration_tolerance, grains);
                 }
                 double d_syy = 0.0;
                 for (int t = 0; t < per_parity; ++t) {
-                    const SweepSums& part = strip_sums_[parity + parities * t];
+                    const SweepSums& part = sums[parity + parities * t];
                     d_syy += part.d_syy;
                     total.add(part);
                 }

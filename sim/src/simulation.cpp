@@ -131,6 +131,7 @@ StepReport Simulation::step(const StepControl& control) {
     const double shortest = std::min({cell_.Lx, cell_.Ly, cell_.Lz});
     const double cutoff_cap = std::max(0.0, shortest / 3.0 * (1.0 - 1e-9) - 2.0 * r_max);
     const double gap_cutoff = std::min(margin(), cutoff_cap);
+    last_gap_cutoff_ = gap_cutoff;
     const double list_cutoff =
         std::min(gap_cutoff + config_.numerics.skin * config_.mean_diameter(), cutoff_cap);
     const std::vector<CandidatePair>& pairs =

@@ -67,17 +67,7 @@ public:
     const LayerProfile& profile() const { return profile_; }
 
     const Config& config() const { return config_; }
-    // Mutable access means the caller may move grains: the kept pair list
-    // is dropped.
-    Grains& grains() {
-        verlet_.invalidate();
-        return grains_;
-    }
     const Grains& grains() const { return grains_; }
-    ShearedCell& cell() {
-        verlet_.invalidate();
-        return cell_;
-    }
     const ShearedCell& cell() const { return cell_; }
     double dt() const { return dt_; }
     double solid_fraction() const { return grains_.solid_volume() / cell_.volume(); }
@@ -86,6 +76,8 @@ public:
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
     const VerletList& pair_list() const { return verlet_; }
+    // Gap below which the last step made a contact row (its margin).
+    double last_gap_cutoff() const { return last_gap_cutoff_; }
     void set_threads(int threads) { solver_.set_threads(threads); }
     // For convergence studies: solve the next steps with another stopping
     // criterion than the config's (the state, dt and warm start are kept).
@@ -114,6 +106,7 @@ private:
     BarostatState barostat_;
     std::vector<WarmStartEntry> warm_;
     double dt_ = 0.0;
+    double last_gap_cutoff_ = 0.0;
     double shear_rate_ = 0.0;
     double solid_volume_ = 0.0;
 

@@ -1,0 +1,203 @@
+"""Numerics studies behind BENCHMARKS.md: the stopping rule and the time step.
+
+    /usr/bin/python3 bench/numerics_study.py run    --binary B --out DIR [--jobs J] [--only SUBSTR]
+    /usr/bin/python3 bench/numerics_study.py report --out DIR [--plots PLOTDIR]
+
+`run` shears N = 1000 polydisperse grains (radii U[1, 1.3], mu = 0.2, p = 1)
+with the variants listed in STUDY below and keeps each run in DIR/<name>/
+(a finished run is never run again; an interrupted one is resumed).
+`report` prints the markdown tables of mu_eff, Phi, sigma_zz/sigma_yy and
+the largest overlap with their block-averaging errors, each variant's
+deviation from its reference in combined sigma, and draws the plots.
+"""
+import argparse
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+BASE_CONFIG = """[grains]
+count = 1000
+radius_min = 1.0
+radius_max = 1.3
+seed = 11
+[contact]
+friction = 0.2
+[drive]
+pressure = 1.0
+inertia = {inertia}
+strain = {strain}
+transient = {transient}
+"""
+
+# The numerics of simulator 0.2, as overrides of the current binary's keys.
+OLD_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3",
+                "numerics.dt_scale=0.05", "numerics.skin=0"]
+# The strict reference the engine issue asks for: old rule at 1e-4, dt 0.025 t0.
+STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4",
+                   "numerics.max_sweeps=5000", "numerics.dt_scale=0.025", "numerics.skin=0"]
+
+# Strain and transient per inertia number: long enough for error bars of a
+# few 1e-3 in mu_eff at N = 1000, short enough for one session.
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0)}
+DT_SCALES = [0.025, 0.05, 0.1, 0.2, 0.4]
+
+
+def study():
+    """(name, inertia, overrides, reference name), in the order they run."""
+    runs = []
+    for inertia in (5e-3, 5e-2, 5e-4):
+        tag = f"I{inertia:g}"
+        runs.append((f"{tag}_new", inertia, [], f"{tag}_old"))
+        runs.append((f"{tag}_old", inertia, OLD_NUMERICS, None))
+    for inertia in (5e-3, 5e-4):
+        tag = f"I{inertia:g}"
+        for dt in DT_SCALES:
+            if dt == 0.05:
+                continue  # the defaults' run
+            runs.append((f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"],
+                         f"{tag}_dt0.025"))
+    runs.append(("I0.005_strict", 5e-3, STRICT_NUMERICS, None))
+    return runs
+
+
+def run_dir(out, name):
+    return pathlib.Path(out) / name
+
+
+def command(binary, out, name, inertia, overrides):
+    strain, transient = DRIVE[inertia]
+    folder = run_dir(out, name)
+    config = pathlib.Path(out) / f"{name}.toml"
+    config.write_text(BASE_CONFIG.format(inertia=inertia, strain=strain, transient=transient))
+    cmd = [binary, "--config", str(config), "--out", str(folder), "--quiet"]
+    for o in overrides:
+        cmd += ["--set", o]
+    if (pathlib.Path(str(folder) + ".partial") / "checkpoint.bin").exists():
+        cmd.append("--resume")
+    return cmd
+
+
+def do_run(args):
+    pathlib.Path(args.out).mkdir(parents=True, exist_ok=True)
+    pending = [r for r in study() if not (run_dir(args.out, r[0]) / "summary.json").exists()
+               and (args.only is None or args.only in r[0])]
+    running = []
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            name, inertia, overrides, _ = pending.pop(0)
+            partial = pathlib.Path(str(run_dir(args.out, name)) + ".partial")
+            if partial.exists() and not (partial / "checkpoint.bin").exists():
+                subprocess.run(["rm", "-rf", str(partial)], check=True)
+            cmd = command(args.binary, args.out, name, inertia, overrides)
+            log = open(pathlib.Path(args.out) / f"{name}.log", "w")
+            print("start", name, flush=True)
+            running.append((name, subprocess.Popen(cmd, stdout=log, stderr=log), log))
+        finished = [entry for entry in running if entry[1].poll() is not None]
+        if not finished:
+            time.sleep(2.0)
+            continue
+        for name, proc, log in finished:
+            log.close()
+            running.remove((name, proc, log))
+            print("done" if proc.returncode == 0 else f"FAILED ({proc.returncode})", name,
+                  flush=True)
+
+
+def load(out, name):
+    path = run_dir(out, name) / "summary.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def pull(a, b, key):
+    da, db = a[key], b[key]
+    return (da["mean"] - db["mean"]) / math.hypot(da["err"], db["err"])
+
+
+def fmt(v):
+    return f"{v['mean']:.4f} ± {v['err']:.4f}"
+
+
+def do_report(args):
+    rows = []
+    print("| run | I | mu_eff | Phi | sigma_zz/sigma_yy | largest overlap / d | sweeps/step "
+          "| wall s | Δmu/σ | ΔPhi/σ | Δ(zz/yy) | reference |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, inertia, _, ref_name in study():
+        s = load(args.out, name)
+        if s is None:
+            continue
+        ref = load(args.out, ref_name) if ref_name else None
+        if ref_name and ref is None:
+            ref = None
+        cmp = ("| – | – | – | – |" if ref is None else
+               f"| {pull(s, ref, 'mu_eff'):+.1f} | {pull(s, ref, 'phi'):+.1f} "
+               f"| {s['szz_syy']['mean'] - ref['szz_syy']['mean']:+.4f} | {ref_name} |")
+        print(f"| {name} | {inertia:g} | {fmt(s['mu_eff'])} | {fmt(s['phi'])} "
+              f"| {fmt(s['szz_syy'])} | {s['max_overlap']:.1e} | {s['mean_sweeps']:.1f} "
+              f"| {s['wall_seconds']:.0f} {cmp}")
+        rows.append((name, inertia, s))
+    if args.plots:
+        plot_time_step(args.out, pathlib.Path(args.plots))
+
+
+def plot_time_step(out, plots):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plots.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
+    keys = [("mu_eff", r"$\mu_{\rm eff}$"), ("phi", r"$\Phi$"),
+            ("szz_syy", r"$\sigma_{zz}/\sigma_{yy}$"), ("max_overlap", "largest overlap / d")]
+    for inertia, marker in ((5e-3, "o"), (5e-4, "s")):
+        tag = f"I{inertia:g}"
+        pts = []
+        for dt in DT_SCALES:
+            s = load(out, f"{tag}_new" if dt == 0.05 else f"{tag}_dt{dt:g}")
+            if s is not None:
+                pts.append((dt, s))
+        if not pts:
+            continue
+        for ax, (key, label) in zip(axes, keys):
+            x = [p[0] for p in pts]
+            if key == "max_overlap":
+                ax.plot(x, [p[1][key] for p in pts], marker=marker, label=f"I = {inertia:g}")
+                ax.set_yscale("log")
+            else:
+                ax.errorbar(x, [p[1][key]["mean"] for p in pts],
+                            yerr=[p[1][key]["err"] for p in pts], marker=marker, capsize=3,
+                            label=f"I = {inertia:g}")
+            ax.set_xscale("log")
+            ax.set_xlabel(r"$\Delta t / t_0$")
+            ax.set_ylabel(label)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(plots / "time_step_study.png", dpi=120)
+    print(f"\nplot: {plots / 'time_step_study.png'}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--binary", required=True)
+    r.add_argument("--out", required=True)
+    r.add_argument("--jobs", type=int, default=2)
+    r.add_argument("--only", default=None, help="run only variants whose name contains this")
+    q = sub.add_parser("report")
+    q.add_argument("--out", required=True)
+    q.add_argument("--plots", default=None)
+    args = p.parse_args(argv)
+    if args.what == "run":
+        if not os.access(args.binary, os.X_OK):
+            sys.exit(f"numerics_study: {args.binary} is not an executable")
+        do_run(args)
+    else:
+        do_report(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,350 @@
+// The engine's speed measures must leave the physics alone: the strip and
+// window order of the sweep, the box velocity updated once per half-sweep,
+// the stopping rules, the Verlet list and the threads.
+#include "test_helpers.hpp"
+
+#include "granular/sweep_schedule.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <map>
+#include <random>
+#include <set>
+
+using namespace granular;
+using granular::testing::cube;
+using granular::testing::impulse_rule;
+
+namespace {
+
+std::string packing_text(double friction) {
+    return "[grains]\ncount = 250\nradius_min = 1.0\nradius_max = 1.3\nseed = 4\n"
+           "[contact]\nfriction = " +
+           std::to_string(friction) +
+           "\n[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 10\n"
+           "[numerics]\npreparation_time = 30\n";
+}
+
+// A dense packing sheared to a strain of 0.05, prepared once per friction.
+const Simulation& sheared_packing(double friction) {
+    static std::map<double, Simulation> cache;
+    auto it = cache.find(friction);
+    if (it == cache.end()) {
+        Simulation sim(parse_config(packing_text(friction), "test"));
+        while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+        while (sim.strain() < 0.05) sim.advance();
+        it = cache.emplace(friction, sim).first;
+    }
+    return it->second;
+}
+
+// Rows of the packing's current state, built as a step would (no warm start).
+ContactSolver rows_of(const Simulation& sim, double gap_cutoff) {
+    NeighborSearch search;
+    std::vector<CandidatePair> pairs;
+    const double r_max = sim.config().grains.radius_max;
+    search.find_pairs(sim.cell(), sim.grains().position, sim.grains().radius,
+                      2.0 * r_max + gap_cutoff, gap_cutoff, pairs);
+    ContactSolver solver;
+    solver.build(sim.cell(), sim.grains(), pairs, gap_cutoff, friction_field(sim.config()),
+                 sim.dt(), sim.config().numerics.overlap_correction, {});
+    return solver;
+}
+
+Vec3 contact_velocity(const ContactRow& c, const Grains& g, const ShearedCell& cell) {
+    Vec3 u = g.velocity[c.i] - g.velocity[c.j];
+    u.x() -= c.image_vx;
+    u.y() += cell.Ly_rate / cell.Ly * c.branch_y;
+    u -= (g.radius[c.i] * g.spin[c.i] + g.radius[c.j] * g.spin[c.j]).cross(c.normal);
+    return u;
+}
+
+// The fully sequential sweep of simulator 0.2: rows in the given order, the
+// box velocity changed after every row.
+void sequential_gauss_seidel(std::vector<ContactRow> rows, Grains& g, ShearedCell& cell,
+                             double box_gain, int sweeps) {
+    for (int s = 0; s < sweeps; ++s)
+        for (ContactRow& c : rows) {
+            const Vec3 u = contact_velocity(c, g, cell);
+            const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
+            const Vec3 dr = r - c.impulse;
+            c.impulse = r;
+            g.velocity[c.i] += g.inv_mass[c.i] * dr;
+            g.velocity[c.j] -= g.inv_mass[c.j] * dr;
+            const Vec3 t = c.normal.cross(dr);
+            g.spin[c.i] -= g.radius[c.i] * g.inv_inertia[c.i] * t;
+            g.spin[c.j] -= g.radius[c.j] * g.inv_inertia[c.j] * t;
+            cell.Ly_rate += box_gain * dr.y() * c.branch_y;
+        }
+}
+
+}  // namespace
+
+TEST(SweepSchedule, StripCountFollowsTheBox) {
+    EXPECT_EQ(strip_count(10.0, 2.7), 2);   // 3 reaches fit: the even count below
+    EXPECT_EQ(strip_count(11.0, 2.7), 4);
+    EXPECT_EQ(strip_count(5.0, 2.7), 1);    // fewer than two reaches
+    EXPECT_EQ(strip_count(1000.0, 2.7), kMaxStrips);
+    EXPECT_EQ(strip_of(-0.5, 10.0, 4), 3);  // periodic
+    EXPECT_EQ(strip_of(12.6, 10.0, 4), 1);
+}
+
+TEST(SweepSchedule, NoGrainRecursInAWindowAndStripsOfOneParityShareNoGrain) {
+    const Simulation& sim = sheared_packing(0.3);
+    const ContactSolver solver = rows_of(sim, 0.05);
+    const SweepSchedule& sch = solver.schedule();
+    const auto& rows = solver.rows();
+    ASSERT_GE(sch.strips, 4);
+    // The greedy order can run out of other grains only at the end of a
+    // strip, where the last rows left may all belong to one grain; each such
+    // row is counted.
+    int clashing_rows = 0;
+    for (int s = 0; s < sch.strips; ++s)
+        for (int k = sch.begin(s); k < sch.end(s); ++k) {
+            bool clash = false;
+            for (int back = 1; back < kSweepWindow && k - back >= sch.begin(s); ++back) {
+                const ContactRow& a = rows[k];
+                const ContactRow& b = rows[k - back];
+                clash = clash || a.i == b.i || a.i == b.j || a.j == b.i || a.j == b.j;
+            }
+            if (clash) {
+                ++clashing_rows;
+                EXPECT_GT(k, sch.end(s) - 4 * kSweepWindow) << "a clash inside strip " << s;
+            }
+        }
+    EXPECT_EQ(clashing_rows, sch.window_conflicts);
+    EXPECT_LT(sch.window_conflicts, static_cast<int>(rows.size()) / 50);
+    std::vector<std::set<int>> grains_of(sch.strips);
+    for (int s = 0; s < sch.strips; ++s)
+        for (int k = sch.begin(s); k < sch.end(s); ++k) {
+            grains_of[s].insert(rows[k].i);
+            grains_of[s].insert(rows[k].j);
+        }
+    for (int s = 0; s < sch.strips; ++s)
+        for (int t = s + 2; t < sch.strips; t += 2)
+            for (int grain : grains_of[s])
+                EXPECT_EQ(grains_of[t].count(grain), 0u) << "strips " << s << ", " << t;
+    // Every row is scheduled once.
+    EXPECT_EQ(sch.end(sch.strips - 1), static_cast<int>(rows.size()));
+}
+
+TEST(FixedPoint, FrictionlessSolveMatchesTheSequentialSweep) {
+    // Without friction the step is a strictly convex quadratic programme in
+    // the velocities (box velocity included): the solution is unique, so the
+    // strip order with the half-sweep box update must reach the very state the
+    // fully sequential sweep reaches.
+    const Simulation& sim = sheared_packing(0.0);
+    ContactSolver solver = rows_of(sim, 0.05);
+    ASSERT_GT(solver.rows().size(), 300u);
+    Grains g = sim.grains();
+    ShearedCell cell = sim.cell();
+    BarostatState baro;
+    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
+    // The reference starts from the state after the solver's box kick.
+    Grains g_ref = g;
+    ShearedCell cell_ref = cell;
+    double kinetic_yy = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+        kinetic_yy += g.velocity[i].y() * g.velocity[i].y() / g.inv_mass[i];
+    cell_ref.Ly_rate += sim.dt() * (kinetic_yy / cell.Ly - cell.Lx * cell.Lz) / baro.mass;
+    const std::vector<ContactRow> initial_rows = solver.rows();
+
+    const SolveStats st = solver.solve(cell, g, baro, sim.dt(), impulse_rule(1e-13, 200000));
+    ASSERT_TRUE(st.converged);
+    sequential_gauss_seidel(initial_rows, g_ref, cell_ref, 1.0 / (cell.Ly * baro.mass), 20000);
+
+    double v_scale = 0.0, worst = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        v_scale = std::max(v_scale, g_ref.velocity[i].norm());
+        worst = std::max(worst, (g.velocity[i] - g_ref.velocity[i]).norm());
+    }
+    EXPECT_LT(worst, 1e-6 * v_scale);
+    EXPECT_NEAR(cell.Ly_rate, cell_ref.Ly_rate, 1e-6 * std::abs(cell_ref.Ly_rate) + 1e-12);
+    EXPECT_LT(solver.fixed_point_residual(cell, g), 1e-8);
+}
+
+TEST(FixedPoint, FrictionalSolveIsAFixedPointOfEveryLocalSolve) {
+    const Simulation& sim = sheared_packing(0.3);
+    ContactSolver solver = rows_of(sim, 0.05);
+    Grains g = sim.grains();
+    ShearedCell cell = sim.cell();
+    BarostatState baro;
+    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
+    ASSERT_GT(solver.fixed_point_residual(cell, g), 1e-3);  // not solved yet
+    const SolveStats st = solver.solve(cell, g, baro, sim.dt(), impulse_rule(1e-12, 200000));
+    ASSERT_TRUE(st.converged);
+    EXPECT_LT(solver.fixed_point_residual(cell, g), 1e-8);
+}
+
+TEST(StoppingRule, StressRuleLeavesNoOverlapAboveTheTolerance) {
+    const Simulation& sim = sheared_packing(0.3);
+    ContactSolver solver = rows_of(sim, 0.05);
+    Grains g = sim.grains();
+    ShearedCell cell = sim.cell();
+    BarostatState baro;
+    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
+    StoppingCriterion stop;
+    stop.rule = StoppingRule::Stress;
+    stop.stress_tolerance = 1e-3;
+    stop.penetration_tolerance = 5e-4 * sim.config().mean_diameter();
+    stop.max_sweeps = 20000;  // a cold start, without the warm start of a run
+    const double dt = sim.dt();
+    const SolveStats st = solver.solve(cell, g, baro, dt, stop);
+    ASSERT_TRUE(st.converged);
+    EXPECT_LE(st.stress_change, stop.stress_tolerance);
+    int contacts_checked = 0;
+    for (const ContactRow& c : solver.rows()) {
+        const double overlap_after = -(c.gap + dt * contact_velocity(c, g, cell).dot(c.normal));
+        const double corrected_to = std::max(0.0, dt * c.gap_rate - c.gap);
+        EXPECT_LE(overlap_after, std::max(stop.penetration_tolerance, corrected_to) + 1e-12)
+            << "gap " << c.gap << ", corrected to " << corrected_to;
+        contacts_checked += c.impulse.isZero(0.0) ? 0 : 1;
+    }
+    EXPECT_GT(contacts_checked, 200);
+}
+
+TEST(StoppingRule, EachRuleStopsAtTheFirstSweepThatMeetsIt) {
+    const Simulation& sim = sheared_packing(0.3);
+    const ContactSolver built = rows_of(sim, 0.05);
+    BarostatState baro;
+    baro.mass = sim.config().numerics.barostat_mass * sim.grains().total_mass();
+    StoppingCriterion stress;
+    stress.rule = StoppingRule::Stress;
+    stress.stress_tolerance = 1e-4;
+    stress.penetration_tolerance = 0.0;  // the stress sums alone
+    const StoppingCriterion impulse = impulse_rule(1e-3, 100000);
+    for (const StoppingCriterion& stop : {stress, impulse}) {
+        auto solve = [&](int max_sweeps) {
+            ContactSolver solver = built;
+            Grains g = sim.grains();
+            ShearedCell cell = sim.cell();
+            StoppingCriterion s = stop;
+            s.max_sweeps = max_sweeps;
+            return solver.solve(cell, g, baro, sim.dt(), s);
+        };
+        const SolveStats done = solve(100000);
+        ASSERT_TRUE(done.converged);
+        ASSERT_GT(done.sweeps, 2);
+        const SolveStats before = solve(done.sweeps - 1);
+        EXPECT_FALSE(before.converged);
+        if (stop.rule == StoppingRule::Stress) {
+            EXPECT_LE(done.stress_change, stop.stress_tolerance);
+            EXPECT_GT(before.stress_change, stop.stress_tolerance);
+        } else {
+            EXPECT_LT(done.residual, stop.impulse_tolerance);
+            EXPECT_GE(before.residual, stop.impulse_tolerance);
+        }
+    }
+}
+
+namespace {
+
+// Every pair whose gap is below `cutoff`, by brute force over all pairs.
+std::set<std::pair<int, int>> pairs_below(const Grains& g, const ShearedCell& cell,
+                                          double cutoff) {
+    std::set<std::pair<int, int>> out;
+    for (int i = 0; i < static_cast<int>(g.size()); ++i)
+        for (int j = i + 1; j < static_cast<int>(g.size()); ++j) {
+            const ImageShift k = cell.nearest_image(g.position[i], g.position[j]);
+            const double gap =
+                cell.branch(g.position[i], g.position[j], k).norm() - g.radius[i] - g.radius[j];
+            if (gap < cutoff) out.insert({i, j});
+        }
+    return out;
+}
+
+std::set<std::pair<int, int>> pairs_in_rows(const ContactSolver& solver) {
+    std::set<std::pair<int, int>> out;
+    for (const ContactRow& c : solver.rows()) out.insert({c.i, c.j});
+    return out;
+}
+
+}  // namespace
+
+TEST(VerletSkin, KeptListFindsEveryPairThatEntersTheMargin) {
+    // A sheared packing: Lees–Edwards offset, dilation and grains that move
+    // between rebuilds. At every step the rows must be exactly the pairs
+    // closer than the margin, while the list is rebuilt only now and then.
+    Simulation sim = sheared_packing(0.3);
+    const double skin = sim.config().numerics.skin;
+    ASSERT_GT(skin, 0.0);
+    const long long rebuilds0 = sim.pair_list().rebuilds();
+    const int steps = 120;
+    for (int s = 0; s < steps; ++s) {
+        const Grains before = sim.grains();
+        const ShearedCell cell_before = sim.cell();
+        sim.step(StepControl{});
+        // The rows were made from the state before the step.
+        const auto expected = pairs_below(before, cell_before, sim.last_gap_cutoff());
+        ASSERT_EQ(pairs_in_rows(sim.solver()), expected) << "step " << s;
+    }
+    const long long rebuilds = sim.pair_list().rebuilds() - rebuilds0;
+    EXPECT_GT(rebuilds, 0);          // the grains moved far enough to need one
+    EXPECT_LT(rebuilds, steps / 4);  // and the list was kept in between
+}
+
+TEST(VerletSkin, FastGasIsRebuiltWheneverItMustBe) {
+    // Grains flying at random: pairs come within reach from far away.
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double L = 16.0;
+    Grains g;
+    const ShearedCell cell = cube(L);
+    while (g.size() < 60) {
+        const Vec3 x(u(rng) * L, u(rng) * L, u(rng) * L);
+        bool free = true;
+        for (std::size_t j = 0; j < g.size() && free; ++j)
+            free = cell.branch(x, g.position[j], cell.nearest_image(x, g.position[j])).norm() >
+                   2.2;
+        if (!free) continue;
+        g.add(x, 1.0);
+        g.velocity.back() = Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    }
+    const Config cfg = granular::testing::make_config("[numerics]\ndt = 0.05\nskin = 0.2\n", 60);
+    Simulation sim(cfg, g, cell);
+    StepControl c = granular::testing::frozen_box();
+    for (int s = 0; s < 200; ++s) {
+        const Grains before = sim.grains();
+        sim.step(c);
+        ASSERT_EQ(pairs_in_rows(sim.solver()), pairs_below(before, cell, sim.last_gap_cutoff()))
+            << "step " << s;
+    }
+    EXPECT_GT(sim.pair_list().rebuilds(), 5);
+    EXPECT_LT(sim.pair_list().rebuilds(), 150);
+}
+
+namespace {
+
+bool same_state(const Simulation& a, const Simulation& b) {
+    const auto bytes = [](const std::vector<Vec3>& v) { return v.size() * sizeof(Vec3); };
+    const Grains& ga = a.grains();
+    const Grains& gb = b.grains();
+    return std::memcmp(ga.position.data(), gb.position.data(), bytes(ga.position)) == 0 &&
+           std::memcmp(ga.velocity.data(), gb.velocity.data(), bytes(ga.velocity)) == 0 &&
+           std::memcmp(ga.spin.data(), gb.spin.data(), bytes(ga.spin)) == 0 &&
+           a.cell().Ly == b.cell().Ly && a.cell().Ly_rate == b.cell().Ly_rate;
+}
+
+Simulation sheared_for(int threads, int steps) {
+    Simulation sim = sheared_packing(0.3);
+    sim.set_threads(threads);
+    for (int s = 0; s < steps; ++s) sim.advance();
+    return sim;
+}
+
+}  // namespace
+
+TEST(Threads, SameThreadCountGivesBitIdenticalRuns) {
+    const Simulation a = sheared_for(2, 25), b = sheared_for(2, 25);
+    EXPECT_TRUE(same_state(a, b));
+}
+
+TEST(Threads, OneAndTwoThreadsGiveBitIdenticalRuns) {
+    // The sweep order follows from the box alone, so the thread count cannot
+    // change a single bit (a stronger statement than statistical equality).
+    const Simulation one = sheared_for(1, 25), two = sheared_for(2, 25);
+    ASSERT_GE(two.solver().schedule().strips, 4);
+    EXPECT_TRUE(same_state(one, two));
+    EXPECT_EQ(one.samples().size(), two.samples().size());
+}
