@@ -42,24 +42,29 @@ STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4"
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
-DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0)}
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (3.0, 0.6), 5e-2: (20.0, 4.0)}
 DT_SCALES = [0.025, 0.05, 0.1, 0.2, 0.4]
 
 
 def study():
-    """(name, inertia, overrides, reference name), in the order they run."""
-    runs = []
-    for inertia in (5e-3, 5e-2, 5e-4):
+    """(name, inertia, overrides, reference name), in the order they run:
+    the comparisons that decide the defaults first, the costly ones last."""
+    def dt_run(inertia, dt):
         tag = f"I{inertia:g}"
-        runs.append((f"{tag}_new", inertia, [], f"{tag}_old"))
-        runs.append((f"{tag}_old", inertia, OLD_NUMERICS, None))
-    for inertia in (5e-3, 5e-4):
+        return (f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"], f"{tag}_new")
+
+    def pair(inertia):
         tag = f"I{inertia:g}"
-        for dt in DT_SCALES:
-            if dt == 0.05:
-                continue  # the defaults' run
-            runs.append((f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"],
-                         f"{tag}_dt0.025"))
+        return [(f"{tag}_new", inertia, [], f"{tag}_old"),
+                (f"{tag}_old", inertia, OLD_NUMERICS, None)]
+
+    runs = pair(5e-3)
+    runs += [dt_run(5e-3, 0.1), dt_run(5e-3, 0.2)]
+    runs += pair(5e-2)
+    runs += [dt_run(5e-3, 0.4), dt_run(5e-3, 0.025)]
+    runs += [("I0.0005_new", 5e-4, [], "I0.0005_old")]
+    runs += [dt_run(5e-4, dt) for dt in (0.1, 0.2, 0.4)]
+    runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None), dt_run(5e-4, 0.025)]
     runs.append(("I0.005_strict", 5e-3, STRICT_NUMERICS, None))
     return runs
 

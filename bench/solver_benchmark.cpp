@@ -8,7 +8,8 @@
 //   - "old": the numerics of simulator 0.2 selected by config keys on this
 //     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin);
 // each with 1 and 2 threads. Printed per variant: contact updates per second
-// inside the sweep (rows x sweeps / solver wall time) and per core, sweeps
+// inside the sweep (rows x sweeps / solver wall time), per core, and per
+// second of processor time (which a loaded machine disturbs less), sweeps
 // per step, rows per step, wall seconds per unit strain, and the ratio of the
 // old variant's wall time per unit strain to the new one's at the same thread
 // count, all measured in this one run (the machine is shared: compare ratios).
@@ -38,7 +39,8 @@ const std::vector<std::string> kOldNumerics = {
     "numerics.skin=0"};
 
 struct Measurement {
-    double updates_per_second = 0, sweeps_per_step = 0, rows_per_step = 0;
+    double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;
+    double rows_per_step = 0;
     double wall_per_strain = 0, rebuilds_per_step = 0;
 };
 
@@ -50,7 +52,7 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     const Config cfg = parse_config(text, "benchmark", overrides);
     Simulation sim(cfg, grains, cell);
     for (int s = 0; s < warm_steps; ++s) sim.advance();
-    const double solve0 = sim.solve_seconds;
+    const double solve0 = sim.solve_seconds, cpu0 = sim.solve_cpu_seconds;
     const long long updates0 = sim.contact_updates;
     const double sweeps0 = sim.total_sweeps();
     const long long rebuilds0 = sim.pair_list().rebuilds();
@@ -62,8 +64,9 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
     Measurement m;
-    m.updates_per_second =
-        static_cast<double>(sim.contact_updates - updates0) / (sim.solve_seconds - solve0);
+    const double updates = static_cast<double>(sim.contact_updates - updates0);
+    m.updates_per_second = updates / (sim.solve_seconds - solve0);
+    m.updates_per_cpu_second = updates / (sim.solve_cpu_seconds - cpu0);
     m.sweeps_per_step = (sim.total_sweeps() - sweeps0) / steps;
     m.rows_per_step = rows / steps;
     m.rebuilds_per_step = static_cast<double>(sim.pair_list().rebuilds() - rebuilds0) / steps;
@@ -82,9 +85,9 @@ int main(int argc, char** argv) {
     const int steps = steps_env ? std::atoi(steps_env) : 100;
     const int warm_steps = 10;
 
-    std::printf("| N | numerics | threads | updates/s | updates/s per core | sweeps/step "
-                "| rows/step | list rebuilds/step | wall s per unit strain | old/new |\n"
-                "|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
+                "CPU s | sweeps/step | rows/step | list rebuilds/step | wall s per unit strain "
+                "| old/new |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int n : sizes) {
         const std::string text = base_config(n);
         Simulation prep(parse_config(text, "benchmark", {"numerics.preparation_time=40"}));
@@ -105,9 +108,10 @@ int main(int argc, char** argv) {
             const char* names[2] = {"new (defaults)", "old (0.2)"};
             for (int k = 0; k < 2; ++k) {
                 const Measurement& m = *rows[k];
-                std::printf("| %d | %s | %d | %.3g | %.3g | %.1f | %.0f | %.3f | %.2f | ", n,
-                            names[k], threads, m.updates_per_second,
-                            m.updates_per_second / threads, m.sweeps_per_step, m.rows_per_step,
+                std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %.3f | %.2f | ",
+                            n, names[k], threads, m.updates_per_second,
+                            m.updates_per_second / threads, m.updates_per_cpu_second,
+                            m.sweeps_per_step, m.rows_per_step,
                             m.rebuilds_per_step, m.wall_per_strain);
                 if (k == 0) std::printf("%.2f |\n", old.wall_per_strain / fresh.wall_per_strain);
                 else std::printf("1 |\n");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <istream>
 #include <ostream>
@@ -141,11 +142,13 @@ StepReport Simulation::step(const StepControl& control) {
     report.search_seconds = seconds_since(t_start);
 
     auto t_solve = Clock::now();
+    const std::clock_t cpu_solve = std::clock();
     BarostatState baro = barostat_;
     baro.enabled = control.barostat;
     if (!control.barostat) cell_.Ly_rate = 0.0;
     const SolveStats stats = solver_.solve(cell_, grains_, baro, dt_, stopping_criterion());
     report.solve_seconds = seconds_since(t_solve);
+    solve_cpu_seconds += static_cast<double>(std::clock() - cpu_solve) / CLOCKS_PER_SEC;
     contact_updates += static_cast<long long>(solver_.rows().size()) * stats.sweeps;
 
     auto t_other = Clock::now();

@@ -87,6 +87,9 @@ public:
     // Timing totals (seconds) of the parts of a step.
     double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
     long long contact_updates = 0;  // rows x sweeps
+    // Processor time of the solver, summed over its threads (not in
+    // checkpoints: a diagnostic of the current process only).
+    double solve_cpu_seconds = 0.0;
 
     // Checkpoint state (binary, same build).
     void save(std::ostream& out) const;
