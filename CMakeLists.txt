@@ -39,7 +39,9 @@ add_library(granular
   sim/src/preparation.cpp
   sim/src/run_driver.cpp
   sim/src/run_output.cpp
-  sim/src/simulation.cpp)
+  sim/src/simulation.cpp
+  sim/src/trajectory_writer.cpp
+  sim/src/vtk_files.cpp)
 target_include_directories(granular PUBLIC sim/include)
 target_link_libraries(granular
   PUBLIC Eigen3::Eigen

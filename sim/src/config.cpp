@@ -23,7 +23,7 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"numerics",
          {"dt", "dt_scale", "tolerance", "max_sweeps", "barostat_mass",
           "overlap_correction", "preparation_time"}},
-        {"output", {"layers", "sample_strain", "checkpoint_seconds"}},
+        {"output", {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"}},
     };
     return keys;
 }
@@ -55,6 +55,13 @@ public:
             if (std::floor(*f) == *f && std::abs(*f) < 9e15) return static_cast<long long>(*f);
         }
         fail(section + "." + key + " must be an integer");
+    }
+
+    std::optional<bool> boolean(const std::string& section, const std::string& key) const {
+        const toml::node* n = find(section, key);
+        if (!n) return std::nullopt;
+        if (auto b = n->value_exact<bool>()) return *b;
+        fail(section + "." + key + " must be true or false");
     }
 
     [[noreturn]] void fail(const std::string& what) const {
@@ -251,6 +258,11 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
     c.output.checkpoint_seconds =
         r.number("output", "checkpoint_seconds").value_or(c.output.checkpoint_seconds);
     require(c.output.checkpoint_seconds > 0.0, r, "output.checkpoint_seconds must be > 0");
+    c.output.snapshot_strain =
+        r.number("output", "snapshot_strain").value_or(c.output.snapshot_strain);
+    require(c.output.snapshot_strain >= 0.0, r,
+            "output.snapshot_strain must be >= 0 (0: final frame only)");
+    c.output.contacts = r.boolean("output", "contacts").value_or(c.output.contacts);
     return c;
 }
 
@@ -262,7 +274,7 @@ Config load_config_file(const std::string& path, const std::vector<std::string>&
     return parse_config(ss.str(), path, overrides);
 }
 
-std::string resolved_toml(const Config& c) {
+std::string resolved_toml(const Config& c, bool with_writer_keys) {
     std::ostringstream o;
     o.precision(17);
     o << "# Resolved configuration: every key with the value the run used.\n";
@@ -288,6 +300,9 @@ std::string resolved_toml(const Config& c) {
       << "\npreparation_time = " << c.numerics.preparation_time << "\n\n";
     o << "[output]\nlayers = " << c.output.layers << "\nsample_strain = " << c.output.sample_strain
       << "\ncheckpoint_seconds = " << c.output.checkpoint_seconds << "\n";
+    if (with_writer_keys)
+        o << "snapshot_strain = " << c.output.snapshot_strain
+          << "\ncontacts = " << (c.output.contacts ? "true" : "false") << "\n";
     return o.str();
 }
 

@@ -2,6 +2,7 @@
 
 #include "granular/run_output.hpp"
 #include "granular/simulation.hpp"
+#include "granular/trajectory_writer.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -17,7 +18,8 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '1'};
+// 02: the frame writer's state follows the simulation's.
+constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '2'};
 
 std::string utc_now() {
     std::time_t t = std::time(nullptr);
@@ -45,7 +47,8 @@ void write_text_atomically(const fs::path& p, const std::string& text) {
 
 // The checkpoint carries the resolved config so that a resume with a
 // different config is refused instead of silently mixing two runs.
-void save_checkpoint(const fs::path& dir, const Simulation& sim, const std::string& config_text,
+void save_checkpoint(const fs::path& dir, const Simulation& sim, const TrajectoryWriter& writer,
+                     const std::string& config_text,
                      double wall_seconds, const std::string& started_at) {
     std::ostringstream o(std::ios::binary);
     o.write(kCheckpointMagic, 8);
@@ -57,11 +60,13 @@ void save_checkpoint(const fs::path& dir, const Simulation& sim, const std::stri
     o.write(reinterpret_cast<const char*>(&m), sizeof m);
     o << started_at;
     sim.save(o);
+    writer.save(o);
     write_text_atomically(dir / "checkpoint.bin", o.str());
     write_timeseries_csv((dir / "timeseries.csv").string(), sim);
 }
 
-void load_checkpoint(const fs::path& dir, Simulation& sim, const std::string& config_text,
+void load_checkpoint(const fs::path& dir, Simulation& sim, TrajectoryWriter& writer,
+                     const std::string& config_text,
                      double& wall_seconds, std::string& started_at) {
     const fs::path file = dir / "checkpoint.bin";
     if (!fs::exists(file))
@@ -70,7 +75,8 @@ void load_checkpoint(const fs::path& dir, Simulation& sim, const std::string& co
     char magic[8];
     in.read(magic, 8);
     if (!in || std::string(magic, 8) != std::string(kCheckpointMagic, 8))
-        throw std::runtime_error(file.string() + " is not a checkpoint of this simulator");
+        throw std::runtime_error(file.string() +
+                                 " is not a checkpoint of this simulator version: remove it to restart");
     uint64_t n = 0;
     in.read(reinterpret_cast<char*>(&n), sizeof n);
     if (n > (1u << 20)) throw std::runtime_error(file.string() + " is corrupt");
@@ -86,6 +92,7 @@ void load_checkpoint(const fs::path& dir, Simulation& sim, const std::string& co
     started_at.assign(m, '\0');
     in.read(started_at.data(), static_cast<std::streamsize>(m));
     sim.load(in);
+    writer.load(in);
 }
 
 std::string format_duration(double s) {
@@ -109,16 +116,18 @@ int run_simulation(const Config& config, const RunOptions& options) {
     const std::string config_text = resolved_toml(config);
 
     Simulation sim(config);
+    TrajectoryWriter writer(partial, config);
     double wall_before = 0.0;
     std::string started_at = utc_now();
     if (options.resume) {
-        load_checkpoint(partial, sim, config_text, wall_before, started_at);
+        load_checkpoint(partial, sim, writer, config_text, wall_before, started_at);
     } else {
         if (fs::exists(partial))
             throw std::runtime_error(partial.string() +
                                      " exists (an interrupted run): use --resume or remove it");
         fs::create_directories(partial);
         write_text_atomically(partial / "config.toml", config_text);
+        writer.create();
     }
 
     const auto t_start = Clock::now();
@@ -130,10 +139,11 @@ int run_simulation(const Config& config, const RunOptions& options) {
     try {
     while (sim.phase() != Simulation::Phase::Done) {
         const bool sample_done = sim.advance();
+        if (sample_done) writer.after_sample(sim);
         const bool safe_point = sample_done || sim.phase() == Simulation::Phase::Preparation;
         const double now = elapsed();
         if (safe_point && options.stop_requested && options.stop_requested->load()) {
-            save_checkpoint(partial, sim, config_text, wall_before + now, started_at);
+            save_checkpoint(partial, sim, writer, config_text, wall_before + now, started_at);
             if (!options.quiet)
                 std::cerr << "\nstopped at strain " << sim.strain() << "; checkpoint written, "
                           << "continue with --resume\n";
@@ -141,7 +151,7 @@ int run_simulation(const Config& config, const RunOptions& options) {
         }
         if (safe_point && now - last_checkpoint >= config.output.checkpoint_seconds &&
             sim.phase() != Simulation::Phase::Done) {
-            save_checkpoint(partial, sim, config_text, wall_before + now, started_at);
+            save_checkpoint(partial, sim, writer, config_text, wall_before + now, started_at);
             last_checkpoint = now;
         }
         if (!options.quiet && now - last_progress >= 2.0) {
@@ -176,6 +186,7 @@ int run_simulation(const Config& config, const RunOptions& options) {
     write_timeseries_csv((partial / "timeseries.csv").string(), sim);
     write_profile_csv((partial / "profile.csv").string(), sim);
     write_snapshot_csv((partial / "snapshot.csv").string(), sim);
+    writer.finish(sim);
     write_manifest_json((partial / "manifest.json").string(), sim, info);
     write_summary_json((partial / "summary.json").string(), sim, info);
     fs::remove(partial / "checkpoint.bin");

@@ -63,7 +63,7 @@ std::string simulator_version() {
         "[drive]\ninertia = 1\nstrain = 1\n",
         "defaults");
     uint32_t h = 2166136261u;  // FNV-1a
-    for (unsigned char ch : resolved_toml(reference)) h = (h ^ ch) * 16777619u;
+    for (unsigned char ch : resolved_toml(reference, /*with_writer_keys=*/false)) h = (h ^ ch) * 16777619u;
     char buf[16];
     std::snprintf(buf, sizeof buf, "%08x", h);
     return std::string(GRANULAR_VERSION) + "+d" + buf;

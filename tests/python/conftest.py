@@ -6,6 +6,10 @@ at ``<root>/smoke/tables``.  Figure and paper tests reuse it.  Set
 GRANULAR_SMOKE_RESULTS to a folder to keep those results between sessions
 (the run cache then makes a second session almost free).
 
+`frames_run` runs the real simulator once with frames and contacts output
+(output.snapshot_strain, output.contacts) and returns its output folder; the
+readers' tests (ASE, VTK) and the contact-stress test share it.
+
 `fake_binary` is an executable wrapper around fake_granular_shear.py, for
 testing the runner's logic in seconds.
 """
@@ -20,6 +24,56 @@ REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 REAL_BINARY = REPO_ROOT / "build" / "bin" / "granular-shear"
 FAKE_SCRIPT = pathlib.Path(__file__).resolve().parent / "fake_granular_shear.py"
 SMOKE_PROFILE = REPO_ROOT / "pipeline" / "profiles" / "smoke.toml"
+
+
+# Frames every 0.05 of strain in the steady state; one time step per sample,
+# so that each timeseries.csv row is the instantaneous stress of its step
+# (strain per step = shear_rate * dt = 2e-4 = sample_strain).
+FRAMES_CONFIG = """\
+[grains]
+count = 120
+radius_min = 1.0
+radius_max = 1.3
+seed = 4
+[contact]
+friction = 0.3
+[drive]
+shear_rate = 0.01
+strain = 0.5
+transient = 0.1
+[numerics]
+dt = 0.02
+preparation_time = 20
+[output]
+layers = 8
+sample_strain = 0.0002
+snapshot_strain = 0.05
+contacts = true
+checkpoint_seconds = 0.2
+"""
+FRAMES_EXPECTED = 9  # strains 0.1, 0.15, ..., 0.5 (the last one is the final frame)
+
+
+def run_simulator(config_text, out, *args, wait=True):
+    """The real simulator on a config text (written beside `out`)."""
+    out = pathlib.Path(out)
+    config = out.parent / (out.name + ".toml")
+    config.write_text(config_text)
+    command = [str(REAL_BINARY), "--config", str(config), "--out", str(out), "--quiet", *args]
+    if not wait:
+        return subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="session")
+def frames_run(tmp_path_factory):
+    """Output folder of one finished run with frames and contacts."""
+    if not REAL_BINARY.is_file():
+        pytest.fail(f"the real simulator {REAL_BINARY} is not built: run `make sim` first")
+    out = tmp_path_factory.mktemp("frames") / "run"
+    result = run_simulator(FRAMES_CONFIG, out)
+    assert result.returncode == 0, result.stderr
+    return out
 
 
 def run_pipeline(*args, env=None, timeout=600):

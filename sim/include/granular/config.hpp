@@ -55,6 +55,10 @@ struct OutputConfig {
     int layers = 40;
     double sample_strain = 0.01;
     double checkpoint_seconds = 120.0;
+    // Writers (trajectory_writer.hpp): they choose which files are written,
+    // never a number in them.
+    double snapshot_strain = 0.0;  // strain between frames; 0: final frame only
+    bool contacts = false;         // also write the force-carrying contacts per frame
 };
 
 struct Config {
@@ -82,6 +86,9 @@ Config load_config_file(const std::string& path,
                         const std::vector<std::string>& overrides = {});
 
 // Every key with its resolved value, as TOML (what config.toml contains).
-std::string resolved_toml(const Config& config);
+// Without the writer keys (output.snapshot_strain, output.contacts) it is the
+// text the version fingerprint hashes: which files a run writes changes no
+// result, so a writer default must not invalidate cached runs.
+std::string resolved_toml(const Config& config, bool with_writer_keys = true);
 
 }  // namespace granular

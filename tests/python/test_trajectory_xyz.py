@@ -1,0 +1,74 @@
+"""trajectory.xyz read by ASE (python3-ase), an independent extended-XYZ
+reader: every frame, with the sheared cell, radii and velocities that the
+simulator wrote elsewhere (timeseries.csv, snapshot.csv, summary.json)."""
+import json
+
+import numpy as np
+import pytest
+
+ase_io = pytest.importorskip("ase.io", reason="python3-ase is in the Makefile's DEB_PACKAGES")
+
+from conftest import FRAMES_EXPECTED  # noqa: E402
+
+PRINTED = 1e-9  # relative: positions and cell are printed with 10 digits
+
+
+@pytest.fixture(scope="module")
+def frames(frames_run):
+    return ase_io.read(frames_run / "trajectory.xyz", index=":", format="extxyz")
+
+
+@pytest.fixture(scope="module")
+def timeseries(frames_run):
+    return np.genfromtxt(frames_run / "timeseries.csv", delimiter=",", names=True)
+
+
+def test_every_frame_is_read_in_order(frames):
+    assert len(frames) == FRAMES_EXPECTED
+    assert [a.info["Frame"] for a in frames] == list(range(FRAMES_EXPECTED))
+    strains = np.array([a.info["Strain"] for a in frames])
+    assert np.allclose(np.diff(strains), 0.05, atol=2e-4)  # one frame per 0.05, at sample ends
+    assert strains[0] == pytest.approx(0.1, abs=2e-4)      # from the end of the transient
+    assert all(len(a) == 120 and set(a.get_chemical_symbols()) == {"X"} for a in frames)
+    assert all(a.pbc.all() for a in frames)
+
+
+def test_cell_is_the_sheared_box_of_that_step(frames, timeseries):
+    for a in frames:
+        row = timeseries[np.argmin(abs(timeseries["t"] - a.info["Time"]))]
+        assert row["t"] == pytest.approx(a.info["Time"], rel=1e-9)
+        assert row["gamma"] == pytest.approx(a.info["Strain"], rel=1e-8)
+        cell = a.cell.array
+        # a1 = (Lx, 0, 0); a2 = (offset, Ly, 0): the Lees-Edwards tilt; a3 = (0, 0, Lz)
+        assert cell[0, 1:] == pytest.approx([0, 0]) and cell[2, :2] == pytest.approx([0, 0])
+        assert cell[1, 0] == pytest.approx(a.info["Offset"], rel=PRINTED)
+        assert 0 <= cell[1, 0] < cell[0, 0]
+        assert cell[1, 1] == pytest.approx(row["Ly"], rel=PRINTED)  # one step per sample
+        assert cell[1, 2] == 0
+        # positions are those of the simulation box [0, Lx) x [0, Ly) x [0, Lz)
+        box = np.diag(cell)
+        assert (a.positions >= -PRINTED).all() and (a.positions < box * (1 + PRINTED)).all()
+
+
+def test_final_frame_is_the_final_snapshot(frames, frames_run):
+    last = frames[-1]
+    summary = json.loads((frames_run / "summary.json").read_text())
+    snap = np.genfromtxt(frames_run / "snapshot.csv", delimiter=",", names=True)
+    assert last.info["Strain"] == pytest.approx(summary["strain"], rel=1e-9)
+    Lx, Ly, Lz = summary["final_box"]
+    assert np.diag(last.cell.array) == pytest.approx([Lx, Ly, Lz], rel=PRINTED)
+    assert last.cell.array[1, 0] == pytest.approx(summary["shear_offset"], rel=PRINTED)
+    xyz = np.column_stack([snap["x"], snap["y"], snap["z"]])
+    assert last.positions == pytest.approx(xyz, rel=PRINTED, abs=1e-12)
+    assert last.arrays["radius"] == pytest.approx(snap["radius"], rel=PRINTED)
+    assert last.arrays["velo"][:, 0] == pytest.approx(snap["vx"], rel=1e-7, abs=1e-12)
+
+
+def test_velocities_and_spins_are_per_grain_vectors(frames):
+    for a in frames:
+        v, w = a.arrays["velo"], a.arrays["omega"]
+        assert v.shape == w.shape == (120, 3)
+        # the imposed shear: v_x grows with y at about 2 shear_rate (v_shear / Ly)
+        slope = np.polyfit(a.positions[:, 1], v[:, 0], 1)[0]
+        assert 0.005 < slope < 0.04
+        assert np.abs(w).max() > 0
