@@ -43,15 +43,21 @@ expect_error "radius_min must be > 0" --config "$work/run.toml" --out "$work/out
 expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" --set contact.friction=12
 expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
 expect_error "--out is required" --config "$work/run.toml"
+expect_error "snapshot_strain must be >= 0" --config "$work/run.toml" --out "$work/out" --set output.snapshot_strain=-1
+expect_error "contacts must be true or false" --config "$work/run.toml" --out "$work/out" --set output.contacts=1
 expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20
 "$bin" --version | grep -q "granular-shear" || fail "--version"
 "$bin" --help | grep -q -- "--resume" || fail "--help"
 
 # --- reference run, uninterrupted ---
 "$bin" --config "$work/run.toml" --out "$work/ref" --quiet || fail "reference run failed"
-for f in summary.json timeseries.csv profile.csv config.toml manifest.json snapshot.csv; do
+for f in summary.json timeseries.csv profile.csv config.toml manifest.json snapshot.csv \
+         trajectory.xyz grains.pvd frames/grains_000000.vtp; do
   [ -s "$work/ref/$f" ] || fail "missing $f"
 done
+# by default the trajectory holds the final frame only, and no contacts
+[ "$(grep -c 'Lattice=' "$work/ref/trajectory.xyz")" -eq 1 ] || fail "default trajectory is not one frame"
+[ ! -e "$work/ref/contacts.csv" ] || fail "contacts written without output.contacts"
 [ ! -e "$work/ref/checkpoint.bin" ] || fail "checkpoint left in a finished run"
 # refuses to overwrite a finished run
 "$bin" --config "$work/run.toml" --out "$work/ref" --quiet 2>/dev/null && fail "overwrote a finished run"
@@ -83,4 +89,5 @@ fi
 strip() { grep -v -E '"(wall_seconds|solver_seconds|search_seconds)"' "$1"; }
 diff <(strip "$work/ref/summary.json") <(strip "$work/cut/summary.json") || fail "resumed summary differs"
 cmp -s "$work/ref/profile.csv" "$work/cut/profile.csv" || fail "resumed profile differs"
+cmp -s "$work/ref/trajectory.xyz" "$work/cut/trajectory.xyz" || fail "resumed trajectory differs"
 echo "cli_test: all checks passed"

@@ -47,6 +47,23 @@ TEST(Config, OverridesUseTomlSyntax) {
     EXPECT_EQ(c.output.layers, 12);
 }
 
+TEST(Config, WriterKeysChooseFilesButNotTheVersionFingerprint) {
+    const Config d = parse_config(kValid, "run.toml");
+    EXPECT_EQ(d.output.snapshot_strain, 0.0);  // final frame only
+    EXPECT_FALSE(d.output.contacts);
+    const Config c =
+        parse_config(kValid, "run.toml", {"output.snapshot_strain=0.5", "output.contacts=true"});
+    EXPECT_DOUBLE_EQ(c.output.snapshot_strain, 0.5);
+    EXPECT_TRUE(c.output.contacts);
+    EXPECT_NE(granular::resolved_toml(c), granular::resolved_toml(d));  // a resume checks them
+    EXPECT_EQ(granular::resolved_toml(c, false), granular::resolved_toml(d, false));
+    const std::string v = kValid;
+    EXPECT_NE(error_of(v, {"output.snapshot_strain=-0.1"}).find("snapshot_strain must be >= 0"),
+              std::string::npos);
+    EXPECT_NE(error_of(v, {"output.contacts=1"}).find("contacts must be true or false"),
+              std::string::npos);
+}
+
 TEST(Config, RejectsBadInputWithOneLineMessages) {
     const std::string v = kValid;
     EXPECT_NE(error_of(v + "[grains]\n").find("malformed TOML"), std::string::npos);
