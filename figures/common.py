@@ -144,6 +144,7 @@ REQUIRED = {
     "profile_B.csv": ("y", "shear_rate_ratio", "phi"),
     "profile_C.csv": ("y", "shear_rate_ratio", "phi"),
     "snapshot.csv": ("x", "y", "z", "radius"),
+    "contacts.csv": ("i", "j", "kx", "ky", "kz", "fn"),
 }
 JSON_FILES = ("critical.json", "snapshot.json")
 
@@ -160,6 +161,7 @@ class Tables:
     profiles: dict
     snapshot: Table
     snapshot_meta: dict
+    contacts: Table  # force-carrying contacts of the snapshot's frame
     critical: dict
 
     @property
@@ -199,6 +201,7 @@ def load_tables(results, profile) -> Tables:
                     systems=t["systems.csv"],
                     profiles={s: t[f"profile_{s}.csv"] for s in SYSTEMS},
                     snapshot=t["snapshot.csv"], snapshot_meta=snapshot_meta,
+                    contacts=t["contacts.csv"],
                     critical=critical)
     for s in SYSTEMS:
         tables.system(s)  # every system must have its row

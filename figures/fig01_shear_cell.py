@@ -1,18 +1,23 @@
 """Fig. 1: the Lees–Edwards shear cell, drawn from a real configuration.
 
-A cut through the final snapshot at z = Lz/2 (each sphere as the circle it
+(a) A cut through the final snapshot at z = Lz/2 (each sphere as the circle it
 makes in that plane), the simulation box (solid), its periodic images in x
 and the Lees–Edwards images above and below, shifted by ±δx (dashed), and
 the relative velocities ±v_shear of the images above and below.  Grains are
 coloured by v_x/v_shear, images by the velocity they carry (v_x ± v_shear),
 faded.
+
+(b) The force network of the same frame, from the contacts the simulator
+wrote (tables/contacts.csv): every force-carrying contact whose midpoint
+lies within Lz/4 of the cut plane, as the segment from grain i to the
+touching image of j, projected on the x–y plane, line width ∝ normal force.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from matplotlib.collections import EllipseCollection
+from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.patches import Rectangle
 
@@ -33,6 +38,41 @@ def _v_shear(meta, x_y, vx, Ly):
         if slope != 0 and math.isfinite(slope):
             return abs(slope * Ly), "estimated"
     return math.nan, "unknown"
+
+
+def contact_segments(contacts, x, y, z, Lx, Ly, Lz, delta):
+    """(segments [n, 2, 2] in x–y, z of their midpoints, fn) of the contacts:
+    grain i to the image (kx, ky, kz) of j, i.e. x_j + kx Lx + ky δx, y_j + ky Ly."""
+    i = contacts.get("i").astype(int)
+    j = contacts.get("j").astype(int)
+    kx, ky, kz = (contacts.get(k) for k in ("kx", "ky", "kz"))
+    xj = x[j] + kx * Lx + ky * delta
+    yj = y[j] + ky * Ly
+    zj = z[j] + kz * Lz
+    segments = np.stack([np.column_stack([x[i], y[i]]), np.column_stack([xj, yj])], axis=1)
+    return segments, 0.5 * (z[i] + zj), contacts.get("fn")
+
+
+def draw_force_network(ax, ctx, Lx, Ly, Lz, delta, ylim):
+    snap = ctx.tables.snapshot
+    x, y, z = (snap.get(k) for k in ("x", "y", "z"))
+    segments, zmid, fn = contact_segments(ctx.tables.contacts, x, y, z, Lx, Ly, Lz, delta)
+    dz = np.mod(zmid, Lz) - 0.5 * Lz
+    keep = np.isfinite(fn) & (fn > 0) & (np.abs(dz) < 0.25 * Lz)
+    if keep.any():
+        widths = 0.8 * fn[keep] / np.mean(fn[keep])  # line width ∝ normal force
+        ax.add_collection(LineCollection(segments[keep], linewidths=widths, colors="k",
+                                         capstyle="round", zorder=2))
+    ax.add_patch(Rectangle((0, 0), Lx, Ly, fill=False, lw=1.1, ec="k", zorder=4))
+    pad = 0.08 * Lx
+    ax.set_xlim(-pad, Lx + pad)
+    ax.set_ylim(*ylim)  # the same y scale as the cut beside it
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x$")
+    ax.tick_params(top=False, right=False, labelleft=False)
+    ax.set_title(r"force network, width $\propto f_n$")
+    ctx.notes.append(f"fig01: {int(keep.sum())} of {len(fn)} contacts drawn "
+                     f"(midpoint within Lz/4 of the cut)")
 
 
 def plot(ctx: Context, out_dir):
@@ -62,8 +102,8 @@ def plot(ctx: Context, out_dir):
     xlim = (-wx, Lx + wx)
     ylim = (-wy, Ly + wy)
     aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
-    fig = new_figure(height_ratio=min(max(aspect * 0.86, 0.7), 1.6))
-    ax = fig.add_subplot(111)
+    fig = new_figure(height_ratio=0.5 * min(max(aspect * 0.86, 0.7), 1.6), width=6.8)
+    ax, ax_net = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
     norm = Normalize(-1.0, 1.0)
     cmap = "coolwarm"
 
@@ -124,4 +164,5 @@ def plot(ctx: Context, out_dir):
         cb.set_label(r"$v_x/v_\mathrm{shear}$")
         cb.solids.set_alpha(1.0)
         ctx.notes.append(f"fig01: v_shear {v_src}")
+    draw_force_network(ax_net, ctx, Lx, Ly, Lz, delta, ylim)
     return save(fig, out_dir, NAME)

@@ -4,6 +4,7 @@ Writes into ``<results>/<profile>/tables/``:
   inertia.csv, friction.csv, critical_runs.csv, systems.csv   one row per run
   profile_<system>.csv      each two-material system's layer profile
   snapshot.csv, snapshot.json   one inertia-series configuration (figure 1)
+  contacts.csv              its force-carrying contacts (the same, final frame)
   critical.json             Φ_crit, μ_crit, ... per material, from linear fits
   provenance.json           profile, simulator version and the runs used
 Only the runs the profile asks for (same config, same simulator version) are
@@ -172,21 +173,36 @@ def critical_values(rows_by_set, analysis_settings, warnings):
     return result
 
 
-def choose_snapshot_run(finished, wanted_inertia):
-    """The inertia-series run nearest to `wanted_inertia` (default: the smallest I)."""
-    series = [(run, paths, summary) for run, paths, summary in finished
-              if run.set_name == "inertia" and run.inputs["kind"] == "series"]
-    if not series:
-        return None
-    if wanted_inertia is None:
-        return min(series, key=lambda item: item[0].inputs["inertia_target"])
-    return min(series, key=lambda item: abs(math.log(item[0].inputs["inertia_target"]
-                                                     / wanted_inertia)))
+def choose_snapshot_run(finished):
+    """The inertia-series run that runsets marked for figure 1 (it writes its
+    contacts), or None if it has not finished."""
+    chosen = [item for item in finished if item[0].inputs.get("snapshot")]
+    return chosen[0] if chosen else None
+
+
+def final_frame_contacts(run_dir, tables):
+    """Copy the final frame's rows of the run's contacts.csv (the frame of
+    snapshot.csv) to tables/contacts.csv; returns that frame's index."""
+    with open(run_dir / "contacts.csv", newline="") as source:
+        reader = csv.reader(source)
+        header = next(reader)
+        column = header.index("frame")
+        last, rows = None, []
+        for row in reader:  # streamed: a long trajectory is never held whole
+            if row[column] != last:
+                last, rows = row[column], []
+            rows.append(row)
+    with open(tables / "contacts.csv", "w", newline="") as target:
+        writer = csv.writer(target, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows(rows)
+    return int(last) if last is not None else None
 
 
 def write_snapshot(tables, chosen, profile_root):
     run, paths, summary = chosen
     shutil.copyfile(paths.final / "snapshot.csv", tables / "snapshot.csv")
+    frame = final_frame_contacts(paths.final, tables)
     grains = run.config["grains"]
     final_box = summary.get("final_box")
     shear_rate = summary.get("shear_rate")
@@ -196,7 +212,8 @@ def write_snapshot(tables, chosen, profile_root):
             "v_shear": v_shear, "shear_rate": shear_rate, "box": summary.get("box"), "run_dir": str(paths.final.relative_to(profile_root)),
             "label": run.label, "inertia_target": run.inputs["inertia_target"],
             "friction": run.inputs["friction"], "n_grains": grains["count"],
-            "radius_min": grains["radius_min"], "radius_max": grains["radius_max"]}
+            "radius_min": grains["radius_min"], "radius_max": grains["radius_max"],
+            "contacts_frame": frame}
     (tables / "snapshot.json").write_text(json.dumps(info, indent=2) + "\n")
 
 
@@ -224,11 +241,11 @@ def analyse(profile, version, results_root, allow_missing=False):
             shutil.copyfile(paths.final / "profile.csv",
                             tables / f"profile_{run.inputs['system']}.csv")
 
-    chosen = choose_snapshot_run(finished, profile.analysis.get("snapshot_inertia"))
+    chosen = choose_snapshot_run(finished)
     if chosen is not None:
         write_snapshot(tables, chosen, profile_root)
     else:
-        warnings.append("no inertia-series run finished: no snapshot for figure 1")
+        warnings.append("the snapshot run (inertia series) did not finish: no snapshot for figure 1")
 
     write_json(tables / "critical.json",
                critical_values(rows_by_set, profile.analysis, warnings))

@@ -97,6 +97,14 @@ class _SetBuilder:
         self.runs.append(Run(self.set_name, label, inputs, config))
 
 
+def snapshot_series_index(inertias, wanted):
+    """Index of the inertia-series run whose final frame figure 1 draws: the
+    one nearest to `wanted` on a log scale (default: the smallest I)."""
+    if wanted is None:
+        return min(range(len(inertias)), key=lambda k: inertias[k])
+    return min(range(len(inertias)), key=lambda k: abs(math.log(inertias[k] / wanted)))
+
+
 def _fmt(value):
     return f"{value:g}"
 
@@ -108,7 +116,10 @@ def inertia_runs(profile):
               "friction": s["friction"]}
     series = s["series"]
     strains = per_run(series["strain"], len(series["inertia"]))
-    for inertia, strain in zip(series["inertia"], strains):
+    # Only figure 1's run writes its contacts (output keys enter the hash:
+    # asking every run for them would recompute every run).
+    snapshot = snapshot_series_index(series["inertia"], profile.analysis.get("snapshot_inertia"))
+    for index, (inertia, strain) in enumerate(zip(series["inertia"], strains)):
         keys = simconfig.merge_configs(
             _grain_config(s["grains"], s["radius_min"], s["radius_max"], s["seed"],
                           series["density"]),
@@ -116,9 +127,12 @@ def inertia_runs(profile):
              "drive": {"inertia": inertia, "pressure": series["pressure"], "strain": strain}})
         if "dt_scale" in series:
             keys["numerics"] = {"dt_scale": series["dt_scale"]}
+        if index == snapshot:
+            keys["output"] = {"contacts": True}
         build.add(f"series I={_fmt(inertia)}",
                   {**common, "kind": "series", "density": series["density"],
-                   "pressure": series["pressure"], "inertia_target": inertia}, keys)
+                   "pressure": series["pressure"], "inertia_target": inertia,
+                   "snapshot": index == snapshot}, keys)
 
     combos = s["random"]
     n = combos["count"]

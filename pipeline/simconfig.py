@@ -10,6 +10,7 @@ the same run hash, and the simulator must receive a float where it wants one.
 FLOAT = "float"
 INT = "int"
 VECTOR3 = "vector3"
+BOOL = "bool"
 
 KEY_TYPES = {
     "grains": {
@@ -47,6 +48,8 @@ KEY_TYPES = {
         "layers": INT,
         "sample_strain": FLOAT,
         "checkpoint_seconds": FLOAT,
+        "snapshot_strain": FLOAT,
+        "contacts": BOOL,
     },
 }
 
@@ -74,6 +77,10 @@ def coerce_value(section, key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise SimConfigError(f"{name} must be an integer, got {value!r}")
         return int(value)
+    if kind == BOOL:
+        if not isinstance(value, bool):
+            raise SimConfigError(f"{name} must be true or false, got {value!r}")
+        return value
     if kind == FLOAT:
         if not _is_number(value):
             raise SimConfigError(f"{name} must be a number, got {value!r}")

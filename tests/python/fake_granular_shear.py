@@ -32,7 +32,7 @@ SECTIONS = {
     "drive": {"pressure", "inertia", "shear_rate", "strain", "transient"},
     "numerics": {"dt", "dt_scale", "tolerance", "max_sweeps", "barostat_mass",
                  "overlap_correction", "preparation_time"},
-    "output": {"layers", "sample_strain", "checkpoint_seconds"},
+    "output": {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"},
 }
 TIMESERIES_COLUMNS = ["t", "gamma", "Ly", "phi", "sxx", "syy", "szz", "sxy", "sxz", "syz",
                       "inertia", "contacts", "sweeps", "residual", "max_overlap"]
@@ -257,6 +257,12 @@ def write_outputs(config, partial, phi, mu, inertia, rng):
             rng.uniform(0, box[0]), y, rng.uniform(0, box[2]),
             rng.uniform(grains["radius_min"], grains["radius_max"]), shear_rate * 2 * (y - box[1] / 2))))
     (partial / "snapshot.csv").write_text("\n".join(lines) + "\n")
+    if output.get("contacts"):
+        rows = ["frame,i,j,kx,ky,kz,fn,ft,fx,fy,fz,px,py,pz"]
+        for i in range(grains["count"] - 1):
+            fn = rng.expovariate(1.0)
+            rows.append(f"0,{i},{i + 1},0,0,0,{fn:.6g},0,{fn:.6g},0,0,0,0,0")
+        (partial / "contacts.csv").write_text("\n".join(rows) + "\n")
 
     resolved = []
     for section in sorted(config):

@@ -152,6 +152,23 @@ def _snapshot(rng, Lx=20.0, Ly=40.0, Lz=20.0):
     return rows, [Lx, Ly, Lz]
 
 
+def _contacts(rng, grains, box, reach=2.2):
+    """Lattice neighbours with exponentially distributed normal forces; only
+    x and z images (the lattice does not follow the Lees–Edwards offset)."""
+    x = np.array([[g["x"], g["y"], g["z"]] for g in grains])
+    L = np.array(box)
+    rows = []
+    for i in range(len(x)):
+        d = x[i] - x[i + 1:]
+        k = np.round(d / L)
+        near = np.nonzero((np.linalg.norm(d - k * L, axis=1) < reach) & (k[:, 1] == 0))[0]
+        for j in near:
+            kx, ky, kz = (int(v) for v in k[j])
+            rows.append({"frame": 0, "i": i, "j": i + 1 + j, "kx": kx, "ky": ky, "kz": kz,
+                         "fn": rng.exponential(1.0)})
+    return rows
+
+
 def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
                             with_profile_errors=False):
     """Write a complete synthetic ``root/<profile>/tables/`` and return root."""
@@ -262,6 +279,8 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
     # --- snapshot -------------------------------------------------------------
     snap, box = _snapshot(rng)
     _write_csv(tables / "snapshot.csv", ["x", "y", "z", "radius", "vx"], snap)
+    _write_csv(tables / "contacts.csv", ["frame", "i", "j", "kx", "ky", "kz", "fn"],
+               _contacts(rng, snap, box))
     (tables / "snapshot.json").write_text(
         json.dumps({"final_box": box, "shear_offset": 7.3}))
     return root

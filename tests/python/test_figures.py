@@ -110,7 +110,7 @@ def test_skip_layers_option_is_recorded(tmp_path):
 
 
 @pytest.mark.parametrize("victim", ["inertia.csv", "profile_B.csv", "critical.json",
-                                    "snapshot.json"])
+                                    "snapshot.json", "contacts.csv"])
 def test_missing_table_is_one_line_and_exit_2(tmp_path, victim):
     root = write_synthetic_results(tmp_path / "res")
     (root / "synthetic" / "tables" / victim).unlink()
