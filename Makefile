@@ -13,6 +13,7 @@ FIG_OUT ?= figures/out
 DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   nlohmann-json3-dev libcli11-dev libgtest-dev \
   python3-numpy python3-scipy python3-matplotlib python3-pytest \
+  python3-ase python3-vtk9 \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils
 
@@ -38,7 +39,7 @@ setup:
 	  fi; \
 	fi
 	@test -x $(PYTHON) || { echo "setup: $(PYTHON) not found (set PYTHON=...)"; exit 1; }
-	@$(PYTHON) -c "import numpy, scipy, matplotlib, pytest" || { echo "setup: $(PYTHON) cannot import numpy/scipy/matplotlib/pytest"; exit 1; }
+	@$(PYTHON) -c "import numpy, scipy, matplotlib, pytest, ase, vtk" || { echo "setup: $(PYTHON) cannot import numpy/scipy/matplotlib/pytest/ase/vtk"; exit 1; }
 
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release

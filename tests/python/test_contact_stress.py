@@ -12,7 +12,7 @@ differ by dt·v_rel (measured: stresses agree to 7e-4 p).
 import numpy as np
 import pytest
 
-ase_io = pytest.importorskip("ase.io", reason="python3-ase is in the Makefile's DEB_PACKAGES")
+import ase.io as ase_io  # python3-ase (Makefile DEB_PACKAGES); never skipped
 
 PRESSURE = 1.0
 TOLERANCE = 2e-3 * PRESSURE  # dropping one contact of ~200 changes σ by ~5e-3 p

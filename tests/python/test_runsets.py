@@ -125,6 +125,25 @@ def test_critical_series_per_material(name):
         assert len({r.config["drive"]["inertia"] for r in group}) >= 2
 
 
+@pytest.mark.parametrize("name", ALL_PROFILES)
+def test_only_figure_ones_run_writes_contacts(name):
+    profile = load_profile(name)
+    runs = runsets.expand(profile)
+    asking = [r for r in runs if r.config.get("output", {}).get("contacts")]
+    assert len(asking) == 1, "contacts enter the hash: one run only"
+    run = asking[0]
+    assert run.inputs["snapshot"] and sum(bool(r.inputs.get("snapshot")) for r in runs) == 1
+    assert run.set_name == "inertia" and run.inputs["kind"] == "series"
+    series = [r.inputs["inertia_target"] for r in runs_of(name, "inertia")
+              if r.inputs["kind"] == "series"]
+    wanted = profile.analysis.get("snapshot_inertia") or min(series)
+    nearest = min(series, key=lambda i: abs(math.log(i / wanted)))
+    assert run.inputs["inertia_target"] == nearest
+    # the other runs keep the configs (and hashes) they had
+    assert all("output" not in r.config or "contacts" not in r.config["output"]
+               for r in runs if r is not run)
+
+
 def test_paper_profile_sizes_and_strains():
     grains = {s: {r.config["grains"]["count"] for r in runs_of("paper", s)}
               for s in ("inertia", "friction", "systems")}

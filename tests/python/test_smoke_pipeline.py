@@ -58,6 +58,14 @@ def test_system_profiles_and_snapshot(tables):
     grains = read_table(tables, "snapshot.csv")
     assert len(grains) == info["n_grains"]
     assert {"x", "y", "z", "radius", "vx"} <= set(grains[0])
+    # the contacts of the snapshot's frame (the run's final frame)
+    contacts = read_table(tables, "contacts.csv")
+    assert len(contacts) > info["n_grains"]  # ~ 2 force-carrying contacts per grain at least
+    assert {row["frame"] for row in contacts} == {str(info["contacts_frame"])}
+    run_dir = tables.parent / info["run_dir"]
+    frames = (run_dir / "trajectory.xyz").read_text().count("Lattice=")
+    assert info["contacts_frame"] == frames - 1
+    assert all(0 <= int(row["i"]) < info["n_grains"] and float(row["fn"]) > 0 for row in contacts)
 
 
 def test_critical_json(tables):

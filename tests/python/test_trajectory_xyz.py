@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-ase_io = pytest.importorskip("ase.io", reason="python3-ase is in the Makefile's DEB_PACKAGES")
+import ase.io as ase_io  # python3-ase (Makefile DEB_PACKAGES); never skipped
 
-from conftest import FRAMES_EXPECTED  # noqa: E402
+from conftest import FRAMES_EXPECTED
 
 PRINTED = 1e-9  # relative: positions and cell are printed with 10 digits
 

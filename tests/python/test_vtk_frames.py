@@ -4,10 +4,10 @@ collections that list them in time."""
 import numpy as np
 import pytest
 
-vtk = pytest.importorskip("vtk", reason="python3-vtk9 is in the Makefile's DEB_PACKAGES")
-from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
+import vtk  # python3-vtk9 (Makefile DEB_PACKAGES); never skipped
+from vtk.util.numpy_support import vtk_to_numpy
 
-from conftest import FRAMES_EXPECTED  # noqa: E402
+from conftest import FRAMES_EXPECTED
 
 FLOAT32 = 1e-6  # relative precision of the VTK arrays
 
