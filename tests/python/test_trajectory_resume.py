@@ -8,7 +8,6 @@ the length that the checkpoint recorded."""
 import signal
 import time
 
-import pytest
 
 from conftest import FRAMES_CONFIG, FRAMES_EXPECTED, run_simulator
 
