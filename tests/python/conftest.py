@@ -26,31 +26,7 @@ FAKE_SCRIPT = pathlib.Path(__file__).resolve().parent / "fake_granular_shear.py"
 SMOKE_PROFILE = REPO_ROOT / "pipeline" / "profiles" / "smoke.toml"
 
 
-# Frames every 0.05 of strain in the steady state; one time step per sample,
-# so that each timeseries.csv row is the instantaneous stress of its step
-# (strain per step = shear_rate * dt = 2e-4 = sample_strain).
-FRAMES_CONFIG = """\
-[grains]
-count = 120
-radius_min = 1.0
-radius_max = 1.3
-seed = 4
-[contact]
-friction = 0.3
-[drive]
-shear_rate = 0.01
-strain = 0.5
-transient = 0.1
-[numerics]
-dt = 0.02
-preparation_time = 20
-[output]
-layers = 8
-sample_strain = 0.0002
-snapshot_strain = 0.05
-contacts = true
-checkpoint_seconds = 0.2
-"""
+FRAMES_CONFIG = (pathlib.Path(__file__).resolve().parent / "frames_run.toml").read_text()
 FRAMES_EXPECTED = 9  # strains 0.1, 0.15, ..., 0.5 (the last one is the final frame)
 
 

@@ -2,22 +2,27 @@
 Σ b⊗f / V, plus the kinetic stress of the frame's velocities, is the stress
 in timeseries.csv at the same moment.
 
-The run has one time step per sample (conftest.FRAMES_CONFIG), so a
+The run has one time step per sample (frames_run.toml), so a
 timeseries row is the stress of one step, not an average. b is built here
 from the frame's positions, the contact's image and the frame's Lattice
 vectors, independently of the simulator's branch vectors; the frame holds the
 positions after the step, the stress the branch vectors before it, which
 differ by dt·v_rel (measured: stresses agree to 7e-4 p).
 """
+import tomllib
+
 import numpy as np
 import pytest
 
 import ase.io as ase_io  # python3-ase (Makefile DEB_PACKAGES); never skipped
 
-PRESSURE = 1.0
+from conftest import FRAMES_CONFIG
+
+CONFIG = tomllib.loads(FRAMES_CONFIG)
+PRESSURE = CONFIG["drive"].get("pressure", 1.0)
 TOLERANCE = 2e-3 * PRESSURE  # dropping one contact of ~200 changes σ by ~5e-3 p
-LAYERS = 8                   # output.layers: streaming velocity of the kinetic part
-FRICTION = 0.3
+LAYERS = CONFIG["output"]["layers"]  # streaming velocity of the kinetic part
+FRICTION = CONFIG["contact"]["friction"]
 COMPONENTS = {"sxx": (0, 0), "syy": (1, 1), "szz": (2, 2), "sxy": (0, 1), "sxz": (0, 2),
               "syz": (1, 2)}
 
