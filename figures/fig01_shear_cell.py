@@ -24,6 +24,7 @@ from matplotlib.patches import Rectangle
 from .common import Context, new_figure, save
 
 NAME = "fig01_shear_cell"
+NET_PAD = 0.08  # margin of the force-network panel, in units of Lx
 
 
 def _v_shear(meta, x_y, vx, Ly):
@@ -64,7 +65,7 @@ def draw_force_network(ax, ctx, Lx, Ly, Lz, delta, ylim):
         ax.add_collection(LineCollection(segments[keep], linewidths=widths, colors="k",
                                          capstyle="round", zorder=2))
     ax.add_patch(Rectangle((0, 0), Lx, Ly, fill=False, lw=1.1, ec="k", zorder=4))
-    pad = 0.08 * Lx
+    pad = NET_PAD * Lx
     ax.set_xlim(-pad, Lx + pad)
     ax.set_ylim(*ylim)  # the same y scale as the cut beside it
     ax.set_aspect("equal")
@@ -102,8 +103,10 @@ def plot(ctx: Context, out_dir):
     xlim = (-wx, Lx + wx)
     ylim = (-wy, Ly + wy)
     aspect = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
-    fig = new_figure(height_ratio=0.5 * min(max(aspect * 0.86, 0.7), 1.6), width=6.8)
-    ax, ax_net = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
+    # panel widths in proportion to their x ranges (the cut also has a colour bar)
+    net_share = (1.0 + 2 * NET_PAD) / ((xlim[1] - xlim[0]) / Lx * 1.3 + 1.0 + 2 * NET_PAD)
+    fig = new_figure(height_ratio=(1 - net_share) * min(max(aspect * 0.86, 0.7), 1.6), width=6.8)
+    ax, ax_net = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1 - net_share, net_share]})
     norm = Normalize(-1.0, 1.0)
     cmap = "coolwarm"
 

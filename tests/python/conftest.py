@@ -18,6 +18,7 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -28,6 +29,20 @@ SMOKE_PROFILE = REPO_ROOT / "pipeline" / "profiles" / "smoke.toml"
 
 FRAMES_CONFIG = (pathlib.Path(__file__).resolve().parent / "frames_run.toml").read_text()
 FRAMES_EXPECTED = 9  # strains 0.1, 0.15, ..., 0.5 (the last one is the final frame)
+
+
+def xyz_frames(folder):
+    """(time, positions, radius, velocities, spins) per frame of
+    folder/trajectory.xyz, read as plain text in the README's column order."""
+    lines = (pathlib.Path(folder) / "trajectory.xyz").read_text().splitlines()
+    frames, k = [], 0
+    while k < len(lines):
+        n = int(lines[k])
+        time = float(lines[k + 1].split("Time=")[1].split()[0])
+        rows = np.array([line.split()[1:] for line in lines[k + 2:k + 2 + n]], float)
+        frames.append((time, rows[:, 0:3], rows[:, 3], rows[:, 4:7], rows[:, 7:10]))
+        k += n + 2
+    return frames
 
 
 def run_simulator(config_text, out, *args, wait=True):

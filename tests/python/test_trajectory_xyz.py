@@ -8,7 +8,7 @@ import pytest
 
 import ase.io as ase_io  # python3-ase (Makefile DEB_PACKAGES); never skipped
 
-from conftest import FRAMES_EXPECTED
+from conftest import FRAMES_EXPECTED, xyz_frames
 
 PRINTED = 1e-9  # relative: positions and cell are printed with 10 digits
 
@@ -31,6 +31,15 @@ def test_every_frame_is_read_in_order(frames):
     assert strains[0] == pytest.approx(0.1, abs=2e-4)      # from the end of the transient
     assert all(len(a) == 120 and set(a.get_chemical_symbols()) == {"X"} for a in frames)
     assert all(a.pbc.all() for a in frames)
+
+
+def test_columns_are_the_declared_properties(frames, frames_run):
+    """ASE maps the columns by the Properties string; they must be the
+    numbers written in the README's order."""
+    for a, (time, x, r, v, w) in zip(frames, xyz_frames(frames_run), strict=True):
+        assert a.info["Time"] == time
+        assert np.array_equal(a.positions, x) and np.array_equal(a.arrays["radius"], r)
+        assert np.array_equal(a.arrays["velo"], v) and np.array_equal(a.arrays["omega"], w)
 
 
 def test_cell_is_the_sheared_box_of_that_step(frames, timeseries):

@@ -7,7 +7,7 @@ import pytest
 import vtk  # python3-vtk9 (Makefile DEB_PACKAGES); never skipped
 from vtk.util.numpy_support import vtk_to_numpy
 
-from conftest import FRAMES_EXPECTED
+from conftest import FRAMES_EXPECTED, xyz_frames
 
 FLOAT32 = 1e-6  # relative precision of the VTK arrays
 
@@ -37,19 +37,6 @@ def read_collection(path):
     return entries
 
 
-def xyz_frames(folder):
-    """(time, positions, radius, velocities) per frame, from the xyz text."""
-    lines = (folder / "trajectory.xyz").read_text().splitlines()
-    frames, k = [], 0
-    while k < len(lines):
-        n = int(lines[k])
-        time = float(lines[k + 1].split("Time=")[1].split()[0])
-        rows = np.array([line.split()[1:] for line in lines[k + 2:k + 2 + n]], float)
-        frames.append((time, rows[:, 0:3], rows[:, 3], rows[:, 4:7]))
-        k += n + 2
-    return frames
-
-
 @pytest.mark.parametrize("kind", ["grains", "contacts"])
 def test_collection_lists_every_frame_in_time(frames_run, kind):
     entries = read_collection(frames_run / f"{kind}.pvd")
@@ -63,7 +50,7 @@ def test_collection_lists_every_frame_in_time(frames_run, kind):
 
 
 def test_grain_points_carry_radius_velocity_and_spin(frames_run):
-    for (_, name), (_, x, r, v) in zip(read_collection(frames_run / "grains.pvd"),
+    for (_, name), (_, x, r, v, _) in zip(read_collection(frames_run / "grains.pvd"),
                                        xyz_frames(frames_run)):
         poly = read_vtp(frames_run / name)
         assert poly.GetNumberOfPoints() == len(r) == 120
