@@ -6,6 +6,10 @@ at ``<root>/smoke/tables``.  Figure and paper tests reuse it.  Set
 GRANULAR_SMOKE_RESULTS to a folder to keep those results between sessions
 (the run cache then makes a second session almost free).
 
+`frames_run` runs the real simulator once with frames and contacts output
+(output.snapshot_strain, output.contacts) and returns its output folder; the
+readers' tests (ASE, VTK) and the contact-stress test share it.
+
 `fake_binary` is an executable wrapper around fake_granular_shear.py, for
 testing the runner's logic in seconds.
 """
@@ -14,12 +18,53 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 REAL_BINARY = REPO_ROOT / "build" / "bin" / "granular-shear"
 FAKE_SCRIPT = pathlib.Path(__file__).resolve().parent / "fake_granular_shear.py"
 SMOKE_PROFILE = REPO_ROOT / "pipeline" / "profiles" / "smoke.toml"
+
+
+FRAMES_CONFIG = (pathlib.Path(__file__).resolve().parent / "frames_run.toml").read_text()
+FRAMES_EXPECTED = 9  # strains 0.1, 0.15, ..., 0.5 (the last one is the final frame)
+
+
+def xyz_frames(folder):
+    """(time, positions, radius, velocities, spins) per frame of
+    folder/trajectory.xyz, read as plain text in the README's column order."""
+    lines = (pathlib.Path(folder) / "trajectory.xyz").read_text().splitlines()
+    frames, k = [], 0
+    while k < len(lines):
+        n = int(lines[k])
+        time = float(lines[k + 1].split("Time=")[1].split()[0])
+        rows = np.array([line.split()[1:] for line in lines[k + 2:k + 2 + n]], float)
+        frames.append((time, rows[:, 0:3], rows[:, 3], rows[:, 4:7], rows[:, 7:10]))
+        k += n + 2
+    return frames
+
+
+def run_simulator(config_text, out, *args, wait=True):
+    """The real simulator on a config text (written beside `out`)."""
+    out = pathlib.Path(out)
+    config = out.parent / (out.name + ".toml")
+    config.write_text(config_text)
+    command = [str(REAL_BINARY), "--config", str(config), "--out", str(out), "--quiet", *args]
+    if not wait:
+        return subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="session")
+def frames_run(tmp_path_factory):
+    """Output folder of one finished run with frames and contacts."""
+    if not REAL_BINARY.is_file():
+        pytest.fail(f"the real simulator {REAL_BINARY} is not built: run `make sim` first")
+    out = tmp_path_factory.mktemp("frames") / "run"
+    result = run_simulator(FRAMES_CONFIG, out)
+    assert result.returncode == 0, result.stderr
+    return out
 
 
 def run_pipeline(*args, env=None, timeout=600):
