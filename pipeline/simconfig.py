@@ -11,6 +11,7 @@ FLOAT = "float"
 INT = "int"
 VECTOR3 = "vector3"
 BOOL = "bool"
+STRING = "string"
 
 KEY_TYPES = {
     "grains": {
@@ -38,8 +39,12 @@ KEY_TYPES = {
     "numerics": {
         "dt": FLOAT,
         "dt_scale": FLOAT,
+        "stopping_rule": STRING,
+        "stress_tolerance": FLOAT,
+        "penetration_tolerance": FLOAT,
         "tolerance": FLOAT,
         "max_sweeps": INT,
+        "skin": FLOAT,
         "barostat_mass": FLOAT,
         "overlap_correction": FLOAT,
         "preparation_time": FLOAT,
@@ -80,6 +85,10 @@ def coerce_value(section, key, value):
     if kind == BOOL:
         if not isinstance(value, bool):
             raise SimConfigError(f"{name} must be true or false, got {value!r}")
+        return value
+    if kind == STRING:
+        if not isinstance(value, str):
+            raise SimConfigError(f"{name} must be a string, got {value!r}")
         return value
     if kind == FLOAT:
         if not _is_number(value):
