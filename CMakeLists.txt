@@ -47,7 +47,9 @@ add_library(granular
   sim/src/run_output.cpp
   sim/src/simulation.cpp
   sim/src/sweep_schedule.cpp
-  sim/src/verlet_list.cpp)
+  sim/src/trajectory_writer.cpp
+  sim/src/verlet_list.cpp
+  sim/src/vtk_files.cpp)
 target_include_directories(granular PUBLIC sim/include)
 target_link_libraries(granular
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
