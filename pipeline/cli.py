@@ -44,14 +44,17 @@ def _run_options(run):
     run.add_argument("--executor", choices=("local", "slurm"), default="local",
                      help="where the simulations run (default: local)")
     run.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                     help="local: simulations at a time (default: number of CPUs)")
+                     help="local: cores to use; simulations x threads never exceed it "
+                          "(default: number of CPUs)")
     run.add_argument("--dry-run", action="store_true",
                      help="only say what would run and why (same as `status`)")
     run.add_argument("--wait-lock", action="store_true",
                      help="wait for another `pipeline run` on these results instead of refusing")
-    run.add_argument("--threads", type=int, default=1,
+    run.add_argument("--threads", type=int, default=None,
                      help="threads per simulation (simulator --threads; on Slurm also "
-                          "--cpus-per-task; default 1)")
+                          "--cpus-per-task). Default: local, the free cores shared among "
+                          "the runs still waiting (1 each until fewer runs than cores are "
+                          "left); Slurm, 1")
     slurm = run.add_argument_group("Slurm executor (--executor slurm)")
     slurm.add_argument("--wait", action="store_true",
                        help="block, with a progress line, until the submitted arrays end")
@@ -108,7 +111,7 @@ def command_run(args, profile, runs, version):
     if args.jobs < 1:
         _error("--jobs must be at least 1")
         return EXIT_BAD_INPUT
-    if args.threads < 1:
+    if args.threads is not None and args.threads < 1:
         _error("--threads must be at least 1")
         return EXIT_BAD_INPUT
     if args.executor == "local" and (args.wait or any(
@@ -148,7 +151,7 @@ def _make_executor(args, profile, runs, version):
     finished = status_view.finished_runs(profile, runs, version, args.results)
     rate, _ = cost.rate_and_source(finished)
     options = SlurmOptions(partition=args.partition, account=args.account, time=args.time,
-                           mem=args.mem, threads=args.threads, sbatch_args=args.sbatch_arg)
+                           mem=args.mem, threads=args.threads or 1, sbatch_args=args.sbatch_arg)
     return SlurmExecutor(args.binary, _profile_dir(args, profile), options, rate)
 
 

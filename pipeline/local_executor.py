@@ -1,4 +1,9 @@
-"""Run attempts as subprocesses on this machine, at most `slots` at a time.
+"""Run attempts as subprocesses on this machine, within a budget of `cores`.
+
+Each simulator gets `threads` threads, or, by default, as many as its share
+of the free cores: one while at least as many runs wait as cores are free,
+more for a set's last runs (threads do not change a single number the
+simulator writes, only its wall time). Running threads never exceed `cores`.
 
 A small scheduler of its own: `submit` queues every job, `poll` starts
 queued ones as slots free up.  Each simulator runs in its own session, so a
@@ -19,8 +24,8 @@ INTERRUPT_GRACE_SECONDS = 120.0  # time given to a simulator to write its checkp
 
 
 class _Child:
-    def __init__(self, job, process, log):
-        self.job, self.process, self.log = job, process, log
+    def __init__(self, job, process, log, threads):
+        self.job, self.process, self.log, self.threads = job, process, log, threads
 
     def finish(self, returncode):
         attempt.write_footer(self.log, returncode)
@@ -31,11 +36,11 @@ class LocalExecutor(Executor):
     name = "local"
     detaches = False
 
-    def __init__(self, binary, slots, threads=1, grace=INTERRUPT_GRACE_SECONDS,
+    def __init__(self, binary, cores, threads=None, grace=INTERRUPT_GRACE_SECONDS,
                  popen=subprocess.Popen):
         self.binary = binary
-        self.slots = slots
-        self.threads = threads
+        self.cores = cores
+        self.threads = threads      # None: by the free cores (see the module text)
         self.grace = grace
         self.popen = popen          # replaceable, for fault-injection tests
         self.queue = []
@@ -47,9 +52,19 @@ class LocalExecutor(Executor):
         self._start_queued()
         return []
 
-    def _start(self, job):
+    def _busy_cores(self):
+        return sum(child.threads for child in self.children.values())
+
+    def _threads_for_next(self):
+        """Threads of the run at the head of the queue, given the free cores."""
+        free = self.cores - self._busy_cores()
+        if self.threads is not None:
+            return min(self.threads, max(free, 1))
+        return max(1, free // len(self.queue))
+
+    def _start(self, job, threads):
         resume = attempt.prepare(job.paths)
-        line = attempt.command(self.binary, job.paths, resume, self.threads)
+        line = attempt.command(self.binary, job.paths, resume, threads)
         log = open(job.paths.log_file, "a")
         try:
             attempt.write_header(log, line)
@@ -63,12 +78,13 @@ class LocalExecutor(Executor):
         except BaseException:
             log.close()
             raise
-        self.children[job.key] = _Child(job, process, log)
+        self.children[job.key] = _Child(job, process, log, threads)
         job.started_at = time.monotonic()
 
     def _start_queued(self):
-        while self.queue and len(self.children) < self.slots:
-            self._start(self.queue.pop(0))
+        while self.queue and self._busy_cores() < self.cores:
+            threads = self._threads_for_next()
+            self._start(self.queue.pop(0), threads)
 
     def _reap(self):
         for key, child in list(self.children.items()):
