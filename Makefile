@@ -26,7 +26,7 @@ DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils slurm-wlm munge
 
-.PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse figures paper status clean
+.PHONY: all setup sim build-all test test-cpp test-python bench numerics-study simulate analyse figures paper status clean
 
 all: sim
 
@@ -71,6 +71,14 @@ test-python:
 
 bench: build-all
 	$(BUILD_DIR)/bin/granular-bench
+
+# The studies behind the numerics defaults (BENCHMARKS.md); hours of CPU.
+# Finished runs in $(STUDY_DIR) are kept, an interrupted one resumes.
+STUDY_DIR ?= $(BUILD_DIR)/numerics-study
+numerics-study: build-all
+	$(BUILD_DIR)/bin/granular-convergence 1000 4 > $(STUDY_DIR)-convergence.md
+	$(PYTHON) bench/numerics_study.py run --binary $(BIN) --out $(STUDY_DIR) --jobs $(JOBS)
+	$(PYTHON) bench/numerics_study.py report --out $(STUDY_DIR) --plots bench/plots
 
 simulate: sim
 	$(PYTHON) -m pipeline run --profile $(PROFILE) --results $(RESULTS) --binary $(BIN) $(RUN_ARGS)
