@@ -54,7 +54,32 @@ double sphere_slab_volume(double r, double a, double b) {
     return kPi * (F(hi) - F(lo));
 }
 
-LayerProfile::LayerProfile(int layers) : layers_(layers), data_(5 * layers, 0.0) {}
+LayerProfile::LayerProfile(int layers)
+    : layers_(layers), data_(5 * layers + 2 + (5 * layers + 1), 0.0) {
+    data_[header()] = 1.0;  // calls per block
+}
+
+int LayerProfile::closed_blocks() const {
+    return static_cast<int>((data_.size() - header() - 2) / stride()) - 1;
+}
+
+void LayerProfile::close_block() {
+    double* open = stretch(0);
+    for (int k = 0; k < 5 * layers_; ++k) data_[k] += open[k];
+    data_.insert(data_.end(), open, open + stride());
+    std::fill(stretch(0), stretch(0) + stride(), 0.0);
+    data_[header() + 1] = 0.0;
+    if (closed_blocks() < kMaxBlocks) return;
+    // Merge neighbouring pairs: half as many blocks, each twice as long.
+    for (int b = 0; b < kMaxBlocks / 2; ++b) {
+        const double* a = stretch(1 + 2 * b);
+        const double* c = stretch(2 + 2 * b);
+        double* out = stretch(1 + b);
+        for (int k = 0; k < stride(); ++k) out[k] = a[k] + c[k];
+    }
+    data_.resize(header() + 2 + (1 + kMaxBlocks / 2) * stride());
+    data_[header()] *= 2.0;
+}
 
 void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
                               const ContactSolver& solver, double dt,
@@ -62,7 +87,7 @@ void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
     const double h = cell.Ly / layers_;
     const double layer_volume = cell.Lx * h * cell.Lz;
     const double inv_vshear = cell.v_shear != 0.0 ? 1.0 / cell.v_shear : 0.0;
-    double* d = data_.data();
+    double* d = stretch(0);
     for (std::size_t i = 0; i < grains.size(); ++i) {
         const Vec3& x = grains.position[i];
         const double m = 1.0 / grains.inv_mass[i];
@@ -113,31 +138,71 @@ void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
             d[5 * lq + 4] += weight * part * syy;
         }
     }
+    d[5 * layers_] += weight;
     weight_ += weight;
+    data_[header() + 1] += 1.0;
+    if (data_[header() + 1] >= data_[header()]) close_block();
 }
 
-std::vector<LayerProfile::Row> LayerProfile::rows(double target_pressure) const {
-    std::vector<Row> out(layers_);
+namespace {
+
+// Rows of one set of accumulators (5 per layer) of total weight `weight`.
+std::vector<LayerProfile::Row> rows_of(const double* d, double weight, int layers,
+                                       double target_pressure) {
+    std::vector<LayerProfile::Row> out(layers);
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    std::vector<double> u(layers_, nan);
-    for (int l = 0; l < layers_; ++l)
-        if (data_[5 * l + 1] > 0.0) u[l] = data_[5 * l + 0] / data_[5 * l + 1];
-    const double ds = 1.0 / layers_;
-    for (int l = 0; l < layers_; ++l) {
-        Row& r = out[l];
+    std::vector<double> u(layers, nan);
+    for (int l = 0; l < layers; ++l)
+        if (d[5 * l + 1] > 0.0) u[l] = d[5 * l + 0] / d[5 * l + 1];
+    const double ds = 1.0 / layers;
+    for (int l = 0; l < layers; ++l) {
+        LayerProfile::Row& r = out[l];
         r.y_frac = (l + 0.5) * ds;
         r.vx_over_vshear = u[l];
         // Periodic central difference of v_x/v_shear in y/Ly; across y = Ly the
         // image moves one v_shear faster. Local gamma_dot = (1/2) dv_x/dy and
         // global gamma_dot = v_shear/(2 Ly), so the ratio is d(u)/d(y/Ly).
-        const int up = (l + 1) % layers_, down = (l + layers_ - 1) % layers_;
-        const double u_up = u[up] + (l + 1 == layers_ ? 1.0 : 0.0);
+        const int up = (l + 1) % layers, down = (l + layers - 1) % layers;
+        const double u_up = u[up] + (l + 1 == layers ? 1.0 : 0.0);
         const double u_down = u[down] - (l == 0 ? 1.0 : 0.0);
-        r.shear_rate_ratio = layers_ >= 3 ? (u_up - u_down) / (2.0 * ds) : nan;
-        r.phi = weight_ > 0.0 ? data_[5 * l + 2] / weight_ : nan;
-        const double syy = weight_ > 0.0 ? data_[5 * l + 4] / weight_ : nan;
-        r.tau = weight_ > 0.0 && syy != 0.0 ? -(data_[5 * l + 3] / weight_) / syy : nan;
+        r.shear_rate_ratio = layers >= 3 ? (u_up - u_down) / (2.0 * ds) : nan;
+        r.phi = weight > 0.0 ? d[5 * l + 2] / weight : nan;
+        const double syy = weight > 0.0 ? d[5 * l + 4] / weight : nan;
+        r.tau = weight > 0.0 && syy != 0.0 ? -(d[5 * l + 3] / weight) / syy : nan;
         r.syy = syy / target_pressure;
+    }
+    return out;
+}
+
+}  // namespace
+
+std::vector<LayerProfile::Row> LayerProfile::rows(double target_pressure) const {
+    std::vector<double> total(data_.begin(), data_.begin() + 5 * layers_);
+    const double* open = stretch(0);
+    for (int k = 0; k < 5 * layers_; ++k) total[k] += open[k];
+    return rows_of(total.data(), weight_, layers_, target_pressure);
+}
+
+std::vector<LayerProfile::Row> LayerProfile::row_errors(double target_pressure) const {
+    const int n = closed_blocks();
+    std::vector<std::vector<Row>> blocks;
+    for (int b = 0; b < n; ++b) {
+        const double* d = stretch(1 + b);
+        blocks.push_back(rows_of(d, d[5 * layers_], layers_, target_pressure));
+    }
+    std::vector<Row> out(layers_);
+    std::vector<double> series(n);
+    auto error_of = [&](int l, double Row::*column) {
+        for (int b = 0; b < n; ++b) series[b] = blocks[b][l].*column;
+        return n >= 2 ? block_average(series).err : std::numeric_limits<double>::quiet_NaN();
+    };
+    for (int l = 0; l < layers_; ++l) {
+        out[l].y_frac = 0.0;
+        out[l].vx_over_vshear = error_of(l, &Row::vx_over_vshear);
+        out[l].shear_rate_ratio = error_of(l, &Row::shear_rate_ratio);
+        out[l].phi = error_of(l, &Row::phi);
+        out[l].tau = error_of(l, &Row::tau);
+        out[l].syy = error_of(l, &Row::syy);
     }
     return out;
 }

@@ -102,11 +102,17 @@ void write_profile_csv(const std::string& path, const Simulation& sim) {
     Ly_mean = steady.empty() ? sim.cell().Ly : Ly_mean / static_cast<double>(steady.size());
     const Config& c = sim.config();
     const FrictionField f = friction_field(c);
-    out << "y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction\n";
-    for (const auto& r : sim.profile().rows(c.drive.pressure)) {
+    out << "y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction,"
+           "vx_err,shear_rate_ratio_err,phi_err,tau_err,syy_err\n";
+    const auto rows = sim.profile().rows(c.drive.pressure);
+    const auto errs = sim.profile().row_errors(c.drive.pressure);
+    for (std::size_t l = 0; l < rows.size(); ++l) {
+        const auto& r = rows[l];
+        const auto& e = errs[l];
         out << r.y_frac * Ly_mean << ',' << r.y_frac << ',' << r.vx_over_vshear << ','
             << r.shear_rate_ratio << ',' << r.phi << ',' << r.tau << ',' << r.syy << ','
-            << f.at(r.y_frac, 1.0) << '\n';
+            << f.at(r.y_frac, 1.0) << ',' << e.vx_over_vshear << ',' << e.shear_rate_ratio
+            << ',' << e.phi << ',' << e.tau << ',' << e.syy << '\n';
     }
 }
 

@@ -58,3 +58,65 @@ TEST(Observables, LinearVelocityProfileGivesUnitShearRateRatio) {
     p.accumulate(g, cell, none, 0.1, stream, 1.0);
     for (const auto& row : p.rows(1.0)) EXPECT_NEAR(row.shear_rate_ratio, 1.0, 0.05);
 }
+
+namespace {
+// Grains of radius 0.3 at random positions in a 10 x 20 x 10 cell.
+Grains random_grains(std::mt19937& rng, int n) {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Grains g;
+    for (int i = 0; i < n; ++i) g.add(Vec3(10 * u(rng), 20 * u(rng), 10 * u(rng)), 0.3);
+    return g;
+}
+}  // namespace
+
+TEST(Observables, LayerErrorsAreTheStandardErrorOfIndependentConfigurations) {
+    // 1000 independent configurations (more than kMaxBlocks, so blocks merge):
+    // each layer's error must be the plain standard error of its per-call
+    // solid fraction, and the totals the mean of the calls.
+    ShearedCell cell;
+    cell.Lx = cell.Lz = 10.0;
+    cell.Ly = 20.0;
+    cell.v_shear = 0.8;
+    ContactSolver none;
+    const int layers = 8, calls = 1000;
+    const std::vector<double> stream(layers, 0.0);
+    LayerProfile p(layers);
+    std::vector<std::vector<double>> phi(layers);
+    std::mt19937 rng(4);
+    for (int c = 0; c < calls; ++c) {
+        const Grains g = random_grains(rng, 300);
+        LayerProfile one(layers);
+        one.accumulate(g, cell, none, 0.1, stream, 0.5);
+        const auto r = one.rows(1.0);
+        for (int l = 0; l < layers; ++l) phi[l].push_back(r[l].phi);
+        p.accumulate(g, cell, none, 0.1, stream, 0.5);
+    }
+    EXPECT_LE(p.closed_blocks(), LayerProfile::kMaxBlocks);
+    EXPECT_GE(p.closed_blocks(), LayerProfile::kMaxBlocks / 2);
+    const auto rows = p.rows(1.0);
+    const auto errs = p.row_errors(1.0);
+    for (int l = 0; l < layers; ++l) {
+        double mean = 0.0, var = 0.0;
+        for (double v : phi[l]) mean += v;
+        mean /= calls;
+        for (double v : phi[l]) var += (v - mean) * (v - mean);
+        const double se = std::sqrt(var / (calls - 1) / calls);
+        EXPECT_NEAR(rows[l].phi, mean, 1e-12);
+        EXPECT_GT(errs[l].phi, 0.7 * se);
+        EXPECT_LT(errs[l].phi, 1.5 * se);
+        EXPECT_TRUE(std::isfinite(errs[l].shear_rate_ratio));
+    }
+}
+
+TEST(Observables, LayerErrorsNeedTwoBlocks) {
+    ShearedCell cell;
+    cell.Lx = cell.Lz = 10.0;
+    cell.Ly = 20.0;
+    cell.v_shear = 0.8;
+    ContactSolver none;
+    std::mt19937 rng(5);
+    LayerProfile p(4);
+    p.accumulate(random_grains(rng, 100), cell, none, 0.1, std::vector<double>(4, 0.0), 1.0);
+    EXPECT_EQ(p.closed_blocks(), 1);
+    for (const auto& e : p.row_errors(1.0)) EXPECT_TRUE(std::isnan(e.phi));
+}

@@ -271,3 +271,14 @@ if __name__ == "__main__":  # pragma: no cover - manual use
     import sys
     out = write_synthetic_results(sys.argv[1] if len(sys.argv) > 1 else "synthetic_results")
     print(out)
+
+
+def correlated_noise(rng, n_layers, sigma, kernel=(1.0, 1.0, 1.0)):
+    """Noise of marginal standard deviation ``sigma`` on a periodic column of
+    layers, correlated between neighbours: a moving average of white noise
+    with ``kernel`` (three equal weights: lag-1 correlation 2/3, lag-2 1/3),
+    like layers thinner than a grain that share grains."""
+    kernel = np.asarray(kernel, float)
+    white = rng.normal(0.0, 1.0, n_layers + kernel.size - 1)
+    smooth = np.convolve(white, kernel, mode="valid")
+    return sigma * smooth / math.sqrt(np.sum(kernel ** 2))

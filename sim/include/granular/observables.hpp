@@ -21,9 +21,19 @@ Mat3 stress_tensor(const ContactSolver& solver, const Grains& grains, const Shea
 // Volume of a sphere of radius r (centre at 0) between planes y=a and y=b.
 double sphere_slab_volume(double r, double a, double b);
 
-// Time-accumulated per-layer quantities on fractions of Ly.
+// Time-accumulated per-layer quantities on fractions of Ly, with the
+// standard error of each layer's columns from block averages over time.
+//
+// Besides the running totals, the accumulate() calls are grouped into time
+// blocks of equal length (equal numbers of calls); when kMaxBlocks blocks are
+// full, neighbouring pairs are merged and the block length doubles, so the
+// memory stays bounded whatever the run length. The error of a layer's value
+// is block_average() over the values of the closed blocks, like the global
+// observables in summary.json.
 class LayerProfile {
 public:
+    static constexpr int kMaxBlocks = 256;  // a power of two
+
     explicit LayerProfile(int layers = 1);
     // Adds one configuration with weight `weight` (e.g. the time step).
     void accumulate(const Grains& grains, const ShearedCell& cell, const ContactSolver& solver,
@@ -31,21 +41,34 @@ public:
 
     int layers() const { return layers_; }
     double total_weight() const { return weight_; }
+    int closed_blocks() const;
 
     struct Row {
         double y_frac, vx_over_vshear, shear_rate_ratio, phi, tau, syy;
     };
     // target_pressure normalises syy; layers with no data give NaN.
     std::vector<Row> rows(double target_pressure) const;
+    // Standard error of every column of rows() (y_frac: 0); NaN with fewer
+    // than two closed blocks.
+    std::vector<Row> row_errors(double target_pressure) const;
 
-    // Raw accumulators, for checkpoints.
+    // Raw accumulators (totals, time blocks and their bookkeeping), for checkpoints.
     std::vector<double>& raw() { return data_; }
     double& raw_weight() { return weight_; }
 
 private:
+    // One stretch of time (a block): per layer sum m vx/vshear, sum m, solid
+    // volume fraction, sxy, syy (each weighted), then the stretch's weight.
+    int stride() const { return 5 * layers_ + 1; }
+    // data_ = totals (5 per layer) | calls per block, calls in the open block |
+    //         open block (stride) | closed blocks (stride each)
+    int header() const { return 5 * layers_; }
+    double* stretch(int i) { return data_.data() + header() + 2 + i * stride(); }
+    const double* stretch(int i) const { return data_.data() + header() + 2 + i * stride(); }
+    void close_block();
+
     int layers_;
     double weight_ = 0.0;
-    // Per layer: sum m vx/vshear, sum m, solid volume fraction, sxy, syy (each weighted).
     std::vector<double> data_;
 };
 

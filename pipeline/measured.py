@@ -1,0 +1,83 @@
+"""Measured values with a standard error: the one `mean ± err` module.
+
+While numbers are combined (differences, ratios, means) they are
+``uncertainties`` numbers, which propagate first-order errors, correlations
+included (``a - a`` has no error).  In JSON a value with an error is the
+record ``{"mean": m, "err": e}``; an unknown mean or error is null (NaN in
+Python).  ``jsonable`` turns any result tree into plain JSON.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from uncertainties import UFloat, ufloat
+
+NAN = math.nan
+
+
+def finite(x) -> bool:
+    """True for a real, finite number (bools are not numbers here)."""
+    if isinstance(x, (bool, np.bool_)) or x is None:
+        return False
+    try:
+        return math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
+def is_number(x) -> bool:
+    """An int or float that is not a bool (finite or not)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def measured(mean, err=NAN) -> UFloat:
+    """A number with a standard error; NaN for whatever is unknown."""
+    return ufloat(float(mean) if finite(mean) else NAN, float(err) if finite(err) else NAN)
+
+
+def from_record(rec) -> UFloat:
+    """{"mean", "err"} (or a bare number, error unknown) as a measured number."""
+    if isinstance(rec, dict):
+        return measured(rec.get("mean"), rec.get("err"))
+    return measured(rec)
+
+
+def record(value, err=None) -> dict:
+    """JSON record of a measured number, or of (mean, err)."""
+    if isinstance(value, UFloat):
+        mean, err = value.nominal_value, value.std_dev
+    else:
+        mean = value
+    return {"mean": float(mean) if finite(mean) else None,
+            "err": float(err) if finite(err) else None}
+
+
+def mean_of(values) -> UFloat:
+    """Plain mean of measured numbers (errors propagated)."""
+    values = list(values)
+    if not values:
+        return measured(NAN)
+    return sum(values[1:], values[0]) / len(values)
+
+
+def jsonable(obj):
+    """Plain-JSON copy: numpy and measured numbers to Python, NaN/inf to null."""
+    if isinstance(obj, UFloat):
+        return record(obj)
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [jsonable(v) for v in obj.tolist()]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
