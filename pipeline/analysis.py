@@ -14,6 +14,7 @@ import json
 import math
 import pathlib
 import shutil
+import tomllib
 
 from . import cache, runsets
 from .extrapolate import FitError, fit_line, select_small_x
@@ -44,6 +45,8 @@ ROW_ORDER = {
 # critical.json: output name -> summary observable
 CRITICAL_VALUES = {"phi_crit": "phi", "mu_crit": "mu_eff",
                    "sxx_syy_crit": "sxx_syy", "szz_syy_crit": "szz_syy"}
+# resolved-config sections whose values provenance.json lists
+CONFIG_SECTIONS = ("numerics", "output", "drive")
 SLOPE_NAMES = {"phi": "slope_phi", "mu_eff": "slope_mu",
                "sxx_syy": "slope_sxx_syy", "szz_syy": "slope_szz_syy"}
 
@@ -131,23 +134,27 @@ def critical_entry(rows, fit_settings):
                 for row in rows]
     chosen = select_small_x(targets, fit_settings.get("fit_I_max"),
                             fit_settings.get("fit_points"))
-    entry = {}
+    entry = {"reduced_chi2": {}}
     for output, observable in CRITICAL_VALUES.items():
         x = [measured[i] for i in chosen]
         y = [rows[i][observable] for i in chosen]
         err = [rows[i][f"{observable}_err"] for i in chosen]
         if any(v is None for v in y):
             raise FitError(f"{observable} missing in a summary")
-        fit = fit_line(x, y, None if any(e is None for e in err) else err)
+        fit = fit_line(x, y, err)
         entry[output] = fit.intercept_dict()
         entry[SLOPE_NAMES[observable]] = fit.slope_dict()
+        entry["reduced_chi2"][output] = (fit.reduced_chi2 if math.isfinite(fit.reduced_chi2)
+                                         else None)
     entry["n_fit_points"] = len(chosen)
     entry["fit_I_max"] = max(targets[i] for i in chosen)
     entry["fit_inertia"] = sorted(measured[i] for i in chosen)
+    entry["fit_runs"] = sorted(rows[i]["run_dir"] for i in chosen)
     return entry
 
 
-def critical_values(rows_by_set, analysis_settings, warnings):
+def critical_values(rows_by_set, analysis_settings):
+    """critical.json; a fit that cannot be made (FitError) stops the analysis."""
     result = {"materials": {}, "inertia_sweep": None}
     by_material = {}
     for row in rows_by_set["critical"]:
@@ -157,19 +164,32 @@ def critical_values(rows_by_set, analysis_settings, warnings):
         try:
             entry = critical_entry(rows, analysis_settings["critical"])
         except FitError as error:
-            warnings.append(f"critical fit for friction {friction:g} skipped: {error}")
-            continue
+            raise AnalysisError(f"critical fit for friction {friction:g}: {error}") from None
         result["materials"][f"{friction:g}"] = {
             "friction": friction, "dispersity": rows[0]["dispersity"], **entry}
     series = [row for row in rows_by_set["inertia"] if row["kind"] == "series"]
     if series:
         try:
             entry = critical_entry(series, analysis_settings["inertia_sweep"])
-            result["inertia_sweep"] = {"friction": series[0]["friction"],
-                                       "dispersity": series[0]["dispersity"], **entry}
         except FitError as error:
-            warnings.append(f"critical fit for the inertia sweep skipped: {error}")
+            raise AnalysisError(f"critical fit for the inertia sweep: {error}") from None
+        result["inertia_sweep"] = {"friction": series[0]["friction"],
+                                   "dispersity": series[0]["dispersity"], **entry}
     return result
+
+
+def config_values(finished):
+    """Every distinct value of each numerics/output/drive key over the
+    resolved configs (config.toml) of the runs used, as sorted lists."""
+    seen = {}
+    for _, paths, _ in finished:
+        with open(paths.final / "config.toml", "rb") as stream:
+            config = tomllib.load(stream)
+        for section in CONFIG_SECTIONS:
+            for key, value in config.get(section, {}).items():
+                seen.setdefault(f"{section}.{key}", set()).add(json.dumps(value))
+    return {key: sorted((json.loads(v) for v in values), key=json.dumps)
+            for key, values in sorted(seen.items())}
 
 
 def choose_snapshot_run(finished, wanted_inertia):
@@ -230,8 +250,7 @@ def analyse(profile, version, results_root, allow_missing=False):
     else:
         warnings.append("no inertia-series run finished: no snapshot for figure 1")
 
-    write_json(tables / "critical.json",
-               critical_values(rows_by_set, profile.analysis, warnings))
+    write_json(tables / "critical.json", critical_values(rows_by_set, profile.analysis))
     write_json(tables / "provenance.json", {
         "profile": profile.name,
         "profile_file": profile.path.name,
@@ -239,5 +258,6 @@ def analyse(profile, version, results_root, allow_missing=False):
         "runs": sorted(str(paths.final.relative_to(profile_root))
                        for _, paths, _ in finished),
         "missing_runs": len(missing),
+        "config_values": config_values(finished),
     })
     return tables, warnings

@@ -1,4 +1,4 @@
-"""Command line: ``python3 -m pipeline {run,status,analyse}``.
+"""Command line: ``python3 -m pipeline {run,status,analyse,values}``.
 
 Exit status: 0 success; 1 a run failed or analysis could not finish;
 2 bad input (unknown or malformed profile, missing simulator binary);
@@ -10,7 +10,13 @@ import os
 import statistics
 import sys
 
+from jsonschema import ValidationError
+
 from . import analysis, cache, runner, runsets, simconfig
+from . import values as values_stage
+from .paper_comparison import ComparisonError
+from .profile_fits import FitError
+from .tables import TableError
 from .profile import ProfileError, SET_NAMES, load_profile
 
 DEFAULT_BINARY = "build/bin/granular-shear"
@@ -56,7 +62,32 @@ def build_parser():
                          help="write tables from the finished runs even if some are missing")
     analyse.add_argument("--simulator-version", default=None,
                          help="version whose runs to read, instead of asking --binary")
+    values = commands.add_parser("values", help="write results/<profile>/values.json")
+    values.add_argument("--profile", default="quick",
+                        help="profile name: reads <results>/NAME/tables (default: quick)")
+    values.add_argument("--results", default=DEFAULT_RESULTS,
+                        help=f"results root (default: {DEFAULT_RESULTS})")
+    values.add_argument("--skip-layers", type=int, default=values_stage.DEFAULT_SKIP_LAYERS,
+                        help="layers left out of the profile fits on each side of each "
+                             "interface (default: %(default)s)")
     return parser
+
+
+def command_values(args):
+    """The values stage; a failure is reported with its cause and exit status 1."""
+    if args.skip_layers < 0:
+        _error("--skip-layers must be >= 0")
+        return EXIT_BAD_INPUT
+    try:
+        path = values_stage.write_values(args.results, args.profile, args.skip_layers)
+    except TableError as error:
+        _error(str(error))
+        return EXIT_BAD_INPUT
+    except (FitError, ComparisonError, ValidationError) as error:
+        _error(f"values: {type(error).__name__}: {error}")
+        return EXIT_FAILED
+    print(f"values written to {path}")
+    return 0
 
 
 def _error(message):
@@ -151,6 +182,8 @@ def main(argv=None):
 
 def _main(argv):
     args = build_parser().parse_args(argv)
+    if args.command == "values":
+        return command_values(args)
     try:
         profile = load_profile(args.profile)
         runs = runsets.expand(profile, getattr(args, "only", None))

@@ -34,13 +34,15 @@ class LinearFit:
         return {"mean": self.slope, "err": self.slope_err}
 
 
-def fit_line(x, y, y_err=None):
-    """Weighted least squares y = y0 + s·x.
+def fit_line(x, y, y_err):
+    """Weighted least squares y = y0 + s·x, weights 1/err².
 
-    Weights are 1/err²; missing or non-positive errors mean equal weights.
-    The covariance is scaled by the reduced χ² when there are degrees of
-    freedom: the quoted block-average errors are estimates, and the scatter
-    of the points about the line is the better measure of the uncertainty.
+    Error policy (the one for every weighted straight-line fit here): the
+    covariance of the weighted fit is scaled by max(1, χ²_red) when there
+    are degrees of freedom.  A scatter larger than the stated errors widens
+    the errors; a smaller one (likely with 2 degrees of freedom) never
+    shrinks them below the statistical ones.  Every point needs a finite,
+    positive error: anything else is a FitError, not equal weights.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -48,12 +50,11 @@ def fit_line(x, y, y_err=None):
         raise FitError(f"a line needs at least {MIN_POINTS} points, got {x.size}")
     if np.unique(x).size < 2:
         raise FitError("a line needs at least two distinct x values")
-    if y_err is None:
-        sigma = np.ones_like(y)
-    else:
-        sigma = np.asarray(y_err, dtype=float)
-        if not np.all(np.isfinite(sigma) & (sigma > 0)):
-            sigma = np.ones_like(y)
+    if y_err is None or any(e is None for e in y_err):
+        raise FitError("every point of a weighted line needs an error")
+    sigma = np.asarray(y_err, dtype=float)
+    if sigma.shape != y.shape or not np.all(np.isfinite(sigma) & (sigma > 0)):
+        raise FitError(f"errors must be finite and positive, got {sigma.tolist()}")
     weights = 1.0 / sigma**2
     design = np.column_stack([np.ones_like(x), x])
     normal = design.T @ (weights[:, None] * design)
@@ -64,7 +65,7 @@ def fit_line(x, y, y_err=None):
     chi2 = float(np.sum(weights * residuals**2))
     reduced = chi2 / dof if dof > 0 else math.nan
     if dof > 0:
-        covariance = covariance * reduced
+        covariance = covariance * max(1.0, reduced)
     return LinearFit(float(intercept), float(math.sqrt(covariance[0, 0])),
                      float(slope), float(math.sqrt(covariance[1, 1])),
                      int(x.size), float(np.max(x)), reduced)
@@ -88,10 +89,10 @@ def select_small_x(x, x_max=None, max_points=None):
     return chosen
 
 
-def extrapolate_to_zero(x, y, y_err=None, x_max=None, max_points=None):
+def extrapolate_to_zero(x, y, y_err, x_max=None, max_points=None):
     """Fit the small-x end of (x, y) and return the LinearFit (intercept = y(0))."""
     chosen = select_small_x(x, x_max, max_points)
     x = np.asarray(x, dtype=float)[chosen]
     y = np.asarray(y, dtype=float)[chosen]
-    err = None if y_err is None else np.asarray(y_err, dtype=float)[chosen]
+    err = np.asarray(y_err, dtype=float)[chosen]
     return fit_line(x, y, err)

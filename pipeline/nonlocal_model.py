@@ -38,6 +38,8 @@ import numpy as np
 from scipy import linalg, optimize, sparse
 from scipy.sparse import linalg as sparse_linalg
 
+from .measured import jsonable, measured, record
+
 DIAMETER = 2.0              # monodisperse grains of radius 1
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
 DEFAULT_SEED = 20110606     # fixed: the output is reproducible bit for bit
@@ -569,24 +571,6 @@ def _null_stat():
     return {"mean": None, "err": None}
 
 
-def _clean(obj):
-    """Recursively turn numpy types into Python ones and non-finite floats into None."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return [_clean(v) for v in obj.tolist()]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 def _find_material(materials, friction):
     """The critical.json entry whose friction equals `friction` (numerically)."""
     f = _num(friction)
@@ -602,13 +586,8 @@ def _find_material(materials, friction):
 
 
 def _ratio_stat(a, b):
-    """(a/b) with first-order error from {'mean','err'} pairs; NaNs propagate."""
-    am, ae = a
-    bm, be = b
-    with np.errstate(all="ignore"):
-        r = am / bm if bm != 0 else float("nan")
-        err = abs(r) * math.hypot(ae / am if am else float("nan"), be / bm if bm else float("nan"))
-    return {"mean": r, "err": err}
+    """(a/b) with first-order error from (mean, err) pairs; NaNs propagate."""
+    return record(measured(*a) / measured(*b)) if b[0] != 0 else {"mean": None, "err": None}
 
 
 def _parse_system(name, spec, materials):
@@ -656,7 +635,7 @@ def _parse_system(name, spec, materials):
     k_lo, k_up = _mean_err(fit.get("k_lo")), _mean_err(fit.get("k_up"))
     ratio = _mean_err(fit.get("A_lo_over_A_up"))
     if not math.isfinite(ratio[0]):
-        ratio = tuple(_ratio_stat(_mean_err(fit.get("A_lo")), _mean_err(fit.get("A_up"))).values())
+        ratio = _mean_err(_ratio_stat(_mean_err(fit.get("A_lo")), _mean_err(fit.get("A_up"))))
     sysd.update(f_lo=mats["lo"][0], f_up=mats["up"][0],
                 mu_lo=mats["lo"][1:], mu_up=mats["up"][1:],
                 Ly=Ly, y_int=frac * Ly if math.isfinite(frac) else float("nan"),
@@ -904,7 +883,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
         "parameter_free": param_free,
         "notes": "; ".join(notes_top),
     }
-    return _clean(result)
+    return jsonable(result)
 
 
 # ---------------------------------------------------------------------------

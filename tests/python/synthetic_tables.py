@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline import analysis
+
 VALUES = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
 
 # Anchor points of the synthetic critical state as a function of contact
@@ -66,6 +68,7 @@ def state(mu, inertia, rng, rel_noise=1.0):
     for name in VALUES:
         row[name] = means[name] + rng.normal(0.0, errs[name])
         row[name + "_err"] = errs[name]
+    row.update(RUN_COST)
     return row
 
 
@@ -105,34 +108,19 @@ def _value_header():
     out = []
     for name in VALUES:
         out += [name, name + "_err"]
-    return out
-
-
-def _linear_fit(x, y, yerr):
-    w = 1.0 / np.asarray(yerr) ** 2
-    A = np.vstack([np.ones_like(x), x]).T
-    cov = np.linalg.inv(A.T @ (A * w[:, None]))
-    p = cov @ (A.T @ (w * y))
-    return p, np.sqrt(np.diag(cov))
+    return out + list(RUN_COST)
 
 
 def _critical_entry(mu, dispersity, inertia, rows):
-    entry = {"friction": float(mu), "dispersity": dispersity,
-             "n_fit_points": int(len(inertia)),
-             "fit_I_max": float(np.max(inertia))}
-    x = np.asarray(inertia, float)
-    for name in ("phi", "mu_eff", "sxx_syy", "szz_syy"):
-        y = np.array([r[name] for r in rows])
-        e = np.array([r[name + "_err"] for r in rows])
-        (c, s), (ce, se) = _linear_fit(x, y, e)
-        key = {"phi": "phi_crit", "mu_eff": "mu_crit",
-               "sxx_syy": "sxx_syy_crit", "szz_syy": "szz_syy_crit"}[name]
-        entry[key] = {"mean": float(c), "err": float(ce)}
-        if name == "phi":
-            entry["slope_phi"] = {"mean": float(s), "err": float(se)}
-        if name == "mu_eff":
-            entry["slope_mu"] = {"mean": float(s), "err": float(se)}
-    return entry
+    """critical.json entry made by the pipeline's own I -> 0 fit."""
+    for i, (r, I) in enumerate(zip(rows, inertia)):
+        r.setdefault("run_dir", f"synthetic/{dispersity}-{mu:g}-{i}")
+        r["inertia_target"] = I
+    entry = analysis.critical_entry(rows, {"fit_points": len(rows)})
+    return {"friction": float(mu), "dispersity": dispersity, **entry}
+
+
+RUN_COST = {"wall_seconds": 12.5, "max_overlap": 0.004, "mean_sweeps": 40.0}
 
 
 def _snapshot(rng, Lx=20.0, Ly=40.0, Lz=20.0):
@@ -152,8 +140,12 @@ def _snapshot(rng, Lx=20.0, Ly=40.0, Lz=20.0):
     return rows, [Lx, Ly, Lz]
 
 
-def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
-                            with_profile_errors=False):
+# The noise of the synthetic shear profiles: marginal standard deviation per
+# layer, correlated between neighbouring layers (correlated_noise).
+PROFILE_NOISE = 0.03
+
+
+def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
     """Write a complete synthetic ``root/<profile>/tables/`` and return root."""
     root = Path(root)
     tables = root / profile / "tables"
@@ -227,10 +219,10 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
                      "Ly": Ly, "Lz": Lz, "phi": 0.59, "phi_err": 2e-4,
                      "mu_eff": mu_eff, "mu_eff_err": 0.003, "sxx_syy": 1.0,
                      "sxx_syy_err": 0.004, "szz_syy": 0.9, "szz_syy_err": 0.004,
-                     "syy": 1.0, "syy_err": 0.002})
+                     "syy": 1.0, "syy_err": 0.002, **RUN_COST})
         y, y_frac, g, _, _ = two_material_profile(n_layers, Ly, interface, k_lo,
-                                                  k_up, ratio, noise=0.04,
-                                                  rng=rng)
+                                                  k_up, ratio)
+        g = g + correlated_noise(rng, n_layers, PROFILE_NOISE)
         y_int = interface * Ly
         lower = y < y_int
         # smear the ratio across the two interfaces like real layer averages
@@ -239,21 +231,19 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
         dist = np.minimum.reduce([np.abs(y - y_int), y, Ly - y])
         phi_bulk = np.where(lower, phi_crit_of(mlo) - 0.006,
                             phi_crit_of(mup) + 0.008)
-        phi = phi_bulk - 0.01 * np.exp(-dist / 2.0) + rng.normal(0, 8e-4, y.size)
+        phi_err = 8e-4
+        phi = phi_bulk - 0.01 * np.exp(-dist / 2.0) + rng.normal(0, phi_err, y.size)
         prow = []
         for i in range(n_layers):
             r = {"y": y[i], "y_frac": y_frac[i], "vx": vx[i],
                  "shear_rate_ratio": g[i], "phi": phi[i],
                  "tau": mu_eff + rng.normal(0, 0.01),
                  "syy": 1.0 + rng.normal(0, 0.02),
-                 "friction": mlo if lower[i] else mup}
-            if with_profile_errors:
-                r["shear_rate_ratio_err"] = 0.04
+                 "friction": mlo if lower[i] else mup,
+                 "shear_rate_ratio_err": PROFILE_NOISE, "phi_err": phi_err}
             prow.append(r)
         header = ["y", "y_frac", "vx", "shear_rate_ratio", "phi", "tau", "syy",
-                  "friction"]
-        if with_profile_errors:
-            header.append("shear_rate_ratio_err")
+                  "friction", "shear_rate_ratio_err", "phi_err"]
         _write_csv(tables / f"profile_{name}.csv", header, prow)
     _write_csv(tables / "systems.csv",
                ["system", "friction", "friction_upper", "interface", "inertia",
@@ -264,6 +254,10 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40,
     _write_csv(tables / "snapshot.csv", ["x", "y", "z", "radius", "vx"], snap)
     (tables / "snapshot.json").write_text(
         json.dumps({"final_box": box, "shear_offset": 7.3}))
+    (tables / "provenance.json").write_text(json.dumps({
+        "profile": profile, "simulator_version": "synthetic", "missing_runs": 0,
+        "runs": [], "config_values": {"numerics.tolerance": [0.001],
+                                      "output.layers": [n_layers]}}))
     return root
 
 

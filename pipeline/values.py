@@ -1,0 +1,127 @@
+"""The values stage: every number of the figures and the write-up.
+
+    python3 -m pipeline values --profile P [--results R]
+
+reads ``R/P/tables/`` (the CSV tables, critical.json, provenance.json),
+runs the cos/cosh fits of the two-material profiles, the derived findings,
+the nonlocal model and the comparison with the paper's numbers, and writes
+``R/P/values.json``, validated against ``pipeline/values.schema.json``
+(every field documented there: meaning, unit, origin).  Any failing step
+raises: nothing becomes a silent null.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+
+from . import findings, nonlocal_model, paper_comparison
+from .measured import jsonable
+from .profile_fits import fit_system
+from .tables import SYSTEMS, Tables, load_tables
+
+SCHEMA_FILE = Path(__file__).with_name("values.schema.json")
+DEFAULT_SKIP_LAYERS = 1
+RUN_TABLES = ("inertia", "friction", "critical_runs", "systems")
+
+
+def fit_profiles(tables: Tables, skip_layers: int) -> dict:
+    """SystemFit of each two-material system."""
+    out = {}
+    for s in SYSTEMS:
+        prof, row = tables.profiles[s], tables.system(s)
+        out[s] = fit_system(prof.get("y"), prof.get("shear_rate_ratio"),
+                            prof.err("shear_rate_ratio"), float(row["Ly"]),
+                            float(row["interface"]), skip_layers=skip_layers,
+                            y_frac=prof.get("y_frac"))
+    return out
+
+
+def model_inputs(tables: Tables, systems: dict) -> dict:
+    """Input of nonlocal_model.predict: geometry, μ_eff, profile and fit."""
+    out = {}
+    for s in SYSTEMS:
+        v, prof = systems[s], tables.profiles[s]
+        out[s] = {key: v[key] for key in ("friction_lower", "friction_upper", "interface",
+                                          "Ly", "inertia", "mu_eff")}
+        out[s]["profile"] = {"y": prof.get("y").tolist(),
+                             "shear_rate_ratio": prof.get("shear_rate_ratio").tolist()}
+        out[s]["fit"] = {k: v[k] for k in ("k_lo", "k_up", "A_lo", "A_up", "A_lo_over_A_up")}
+    return jsonable(out)
+
+
+def run_statistics(tables: Tables) -> dict:
+    """Cost and numerics of the runs in the tables (one row per run used)."""
+    runs = [getattr(tables, name) for name in RUN_TABLES]
+    wall = np.concatenate([t.get("wall_seconds") for t in runs])
+    overlap = np.concatenate([t.get("max_overlap") for t in runs])
+    sweeps = np.concatenate([t.get("mean_sweeps") for t in runs])
+    prov = tables.provenance
+    return {"count": int(wall.size), "wall_hours": float(np.sum(wall)) / 3600.0,
+            "max_overlap": float(np.max(overlap)), "mean_sweeps": float(np.mean(sweeps)),
+            "simulator_version": prov["simulator_version"],
+            "missing_runs": prov["missing_runs"],
+            "config_values": prov["config_values"]}
+
+
+def profile_shapes(systems: dict) -> str:
+    return ", ".join(f"{s}: {systems[s]['shape_lo']} below, {systems[s]['shape_up']} above"
+                     for s in SYSTEMS)
+
+
+def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,
+                 paper_numbers=None) -> dict:
+    crit = tables.critical
+    fits = fit_profiles(tables, skip_layers)
+    systems = {s: findings.system_entry(tables, fits[s], s) for s in SYSTEMS}
+    fs = findings.friction_sweep(tables)
+    sweep = findings.critical_entry(crit["inertia_sweep"])
+    kinds = np.char.strip(tables.inertia["kind"].astype(str))
+    values = {
+        "profile": tables.profile,
+        "tables": str(tables.directory),
+        "skip_layers": int(skip_layers),
+        "runs": run_statistics(tables),
+        "materials": {k: findings.critical_entry(v) for k, v in crit["materials"].items()},
+        "inertia_sweep": sweep,
+        "inertia_runs": {"n_series": int(np.sum(kinds == "series")),
+                         "n_random": int(np.sum(kinds == "random"))},
+        "normal_stress": {"inertia_sweep": {"szz_weakening": 1.0 - sweep["szz_syy_crit"]},
+                          "friction_sweep": fs["normal"]},
+        "friction_sweep_excess": fs["excess"],
+        "poly_vs_mono": fs["poly_vs_mono"],
+        "friction_sweep_phi_span": fs["phi_span"],
+        "systems": systems,
+        "systems_mu_eff": findings.systems_mu_eff(systems),
+        "profile_shapes": profile_shapes(systems),
+        "phi_profile_A": findings.phi_profile(tables, fits["A"], "A"),
+        "naive": findings.naive_picture(tables, "A"),
+    }
+    values["model"] = nonlocal_model.predict(crit, model_inputs(tables, systems))
+    values = jsonable(values)
+    numbers = paper_numbers if paper_numbers is not None else paper_comparison.load_paper_numbers()
+    values["paper_comparison"] = jsonable(paper_comparison.comparison(values, numbers))
+    return values
+
+
+def schema() -> dict:
+    return json.loads(SCHEMA_FILE.read_text())
+
+
+def validate(values: dict) -> None:
+    """jsonschema.ValidationError if values does not follow the schema."""
+    jsonschema.validate(values, schema(), cls=jsonschema.Draft202012Validator)
+
+
+def values_path(results, profile) -> Path:
+    return Path(results) / profile / "values.json"
+
+
+def write_values(results, profile, skip_layers=DEFAULT_SKIP_LAYERS) -> Path:
+    values = build_values(load_tables(results, profile), skip_layers)
+    validate(values)
+    path = values_path(results, profile)
+    path.write_text(json.dumps(values, indent=2, allow_nan=False) + "\n")
+    return path
