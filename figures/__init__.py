@@ -2,10 +2,11 @@
 static shear flow of granular media*.
 
 ``/usr/bin/python3 -m figures --results R --profile P --out figures/out``
-reads ``R/P/tables/``, fits the two-material profiles, writes
-``figNN_<name>.{pdf,png}`` for the paper's eleven figures and
-``values.json`` (every number the write-up quotes).  One module per figure,
-each with ``NAME`` and ``plot(ctx, out_dir)``.
+reads ``R/P/tables/`` and ``R/P/values.json`` (written by
+``python3 -m pipeline values``) and draws ``figNN_<name>.{pdf,png}``: the
+paper's eleven figures and fig12 (the nonlocal model).  One module per
+figure, each with ``NAME`` and ``plot(ctx, out_dir)``; no figure computes a
+number.
 """
 
 FIGURES = (
@@ -20,4 +21,5 @@ FIGURES = (
     "fig09_shear_profile_AC",
     "fig10_shear_profile_AB",
     "fig11_solid_fraction_profile",
+    "fig12_model_vs_simulation",
 )

@@ -1,24 +1,24 @@
-"""Shared plumbing of the figure scripts: reading the analysis tables,
-one matplotlib style, saving every figure as PDF and PNG, and small plotting
-helpers that tolerate missing or NaN values.
+"""Shared plumbing of the figure scripts: what they read (the tables and
+values.json), one matplotlib style, saving every figure as PDF and PNG, and
+small plotting helpers that tolerate missing or NaN values.  The figures
+compute no number: fits, findings and model come from values.json.
 """
 from __future__ import annotations
 
-import csv
-import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import matplotlib
 
+from pipeline.measured import finite, mean_and_err  # noqa: F401  (used by the figures)
+from pipeline.profile_fits import curve
+from pipeline.tables import SYSTEMS, Tables, material  # noqa: F401
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 STYLE_FILE = Path(__file__).with_name("style.mplstyle")
-VALUE_COLUMNS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
-SYSTEMS = ("A", "B", "C")
 
 # Axis labels in the paper's notation.
 LABEL = {
@@ -38,212 +38,6 @@ LABEL = {
 COLOR = {"series": "C0", "random": "C3", "poly": "C0", "mono": "C3",
          "A": "C0", "B": "C2", "C": "C3", "xx": "C0", "zz": "C3",
          "model": "0.55", "guide": "0.35"}
-
-
-class TableError(Exception):
-    """A required table, file or column is missing or unreadable."""
-
-
-# --------------------------------------------------------------------------
-# tables
-# --------------------------------------------------------------------------
-class Table:
-    """Columns of one CSV file: numeric columns as float arrays, others as
-    arrays of str.  Missing columns raise TableError naming the file."""
-
-    def __init__(self, columns: dict, name: str = "table"):
-        self.columns = columns
-        self.name = name
-        lengths = {len(v) for v in columns.values()}
-        self.n = lengths.pop() if lengths else 0
-
-    def __len__(self):
-        return self.n
-
-    def __contains__(self, key):
-        return key in self.columns
-
-    def __getitem__(self, key):
-        try:
-            return self.columns[key]
-        except KeyError:
-            raise TableError(f"{self.name}: missing column '{key}'") from None
-
-    def get(self, key, default=np.nan):
-        """Float column, or a column filled with ``default`` if absent."""
-        if key in self.columns:
-            col = self.columns[key]
-            if col.dtype.kind in "fiu":
-                return col.astype(float)
-        return np.full(self.n, default, dtype=float)
-
-    def err(self, key):
-        """Error column ``<key>_err`` (NaN where unknown)."""
-        return self.get(key + "_err")
-
-    def where(self, mask):
-        mask = np.asarray(mask, bool)
-        return Table({k: v[mask] for k, v in self.columns.items()}, self.name)
-
-    def sorted_by(self, key):
-        order = np.argsort(self.get(key), kind="stable")
-        return Table({k: v[order] for k, v in self.columns.items()}, self.name)
-
-    def require(self, *keys):
-        for k in keys:
-            self[k]
-        return self
-
-
-def read_csv(path: Path, name: str | None = None) -> Table:
-    path = Path(path)
-    name = name or path.name
-    try:
-        with path.open(newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            rows = [r for r in reader if r]
-    except OSError as exc:
-        raise TableError(f"cannot read {path}: {exc.strerror}") from None
-    if header is None:
-        raise TableError(f"{path}: empty file (no header)")
-    header = [h.strip() for h in header]
-    raw = {h: [] for h in header}
-    for r in rows:
-        for h, v in zip(header, r + [""] * (len(header) - len(r))):
-            raw[h].append(v.strip())
-    columns = {}
-    for h, vals in raw.items():
-        try:
-            columns[h] = np.array([float(v) if v not in ("", "nan", "NaN", "None")
-                                   else np.nan for v in vals], dtype=float)
-        except ValueError:
-            columns[h] = np.array(vals, dtype=str)
-    return Table(columns, name)
-
-
-def read_json(path: Path) -> dict:
-    path = Path(path)
-    try:
-        return json.loads(path.read_text())
-    except OSError as exc:
-        raise TableError(f"cannot read {path}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
-        raise TableError(f"{path}: invalid JSON ({exc.msg}, line {exc.lineno})") from None
-
-
-# file name -> required columns
-REQUIRED = {
-    "inertia.csv": ("kind", "inertia", "phi", "mu_eff", "sxx_syy", "szz_syy"),
-    "friction.csv": ("dispersity", "friction", "inertia", "phi", "mu_eff",
-                     "sxx_syy", "szz_syy"),
-    "critical_runs.csv": ("friction", "inertia", "phi", "mu_eff"),
-    "systems.csv": ("system", "friction", "friction_upper", "interface", "Ly",
-                    "mu_eff"),
-    "profile_A.csv": ("y", "shear_rate_ratio", "phi"),
-    "profile_B.csv": ("y", "shear_rate_ratio", "phi"),
-    "profile_C.csv": ("y", "shear_rate_ratio", "phi"),
-    "snapshot.csv": ("x", "y", "z", "radius"),
-}
-JSON_FILES = ("critical.json", "snapshot.json")
-
-
-@dataclass
-class Tables:
-    """Everything the figures read from ``<results>/<profile>/tables``."""
-    root: Path
-    profile: str
-    inertia: Table
-    friction: Table
-    critical_runs: Table
-    systems: Table
-    profiles: dict
-    snapshot: Table
-    snapshot_meta: dict
-    critical: dict
-
-    @property
-    def directory(self) -> Path:
-        return self.root / self.profile / "tables"
-
-    def system(self, name: str) -> dict:
-        """Row of systems.csv for one system as a dict of floats."""
-        sysnames = np.array([str(s).strip() for s in self.systems["system"]])
-        hit = np.nonzero(sysnames == name)[0]
-        if hit.size == 0:
-            raise TableError(f"systems.csv: no row for system '{name}'")
-        i = hit[0]
-        out = {}
-        for k, col in self.systems.columns.items():
-            out[k] = col[i].item() if col.dtype.kind in "fiu" else str(col[i])
-        return out
-
-
-def load_tables(results, profile) -> Tables:
-    directory = Path(results) / profile / "tables"
-    if not directory.is_dir():
-        raise TableError(f"missing tables directory {directory}")
-    for fname in list(REQUIRED) + list(JSON_FILES):
-        if not (directory / fname).is_file():
-            raise TableError(f"missing table {directory / fname}")
-    t = {f: read_csv(directory / f).require(*cols) for f, cols in REQUIRED.items()}
-    critical = read_json(directory / "critical.json")
-    if "materials" not in critical or "inertia_sweep" not in critical:
-        raise TableError(f"{directory / 'critical.json'}: needs 'materials' and 'inertia_sweep'")
-    snapshot_meta = read_json(directory / "snapshot.json")
-    if "final_box" not in snapshot_meta:
-        raise TableError(f"{directory / 'snapshot.json'}: missing 'final_box'")
-    tables = Tables(root=Path(results), profile=profile,
-                    inertia=t["inertia.csv"], friction=t["friction.csv"],
-                    critical_runs=t["critical_runs.csv"],
-                    systems=t["systems.csv"],
-                    profiles={s: t[f"profile_{s}.csv"] for s in SYSTEMS},
-                    snapshot=t["snapshot.csv"], snapshot_meta=snapshot_meta,
-                    critical=critical)
-    for s in SYSTEMS:
-        tables.system(s)  # every system must have its row
-    return tables
-
-
-# --------------------------------------------------------------------------
-# numbers
-# --------------------------------------------------------------------------
-def finite(x) -> bool:
-    try:
-        return x is not None and math.isfinite(float(x))
-    except (TypeError, ValueError):
-        return False
-
-
-def mean_err(d) -> tuple[float, float]:
-    """(mean, err) of a {"mean","err"} record, NaN for whatever is missing."""
-    if isinstance(d, dict):
-        m, e = d.get("mean"), d.get("err")
-    elif finite(d):
-        m, e = d, None
-    else:
-        m, e = None, None
-    return (float(m) if finite(m) else math.nan,
-            float(e) if finite(e) else math.nan)
-
-
-def record(mean, err=math.nan) -> dict:
-    return {"mean": float(mean) if finite(mean) else math.nan,
-            "err": float(err) if finite(err) else math.nan}
-
-
-def material(critical: dict, friction: float):
-    """Entry of critical.json 'materials' for a contact friction (or None)."""
-    best = None
-    for key, entry in critical.get("materials", {}).items():
-        mu = entry.get("friction", key) if isinstance(entry, dict) else key
-        try:
-            mu = float(mu)
-        except (TypeError, ValueError):
-            continue
-        if abs(mu - float(friction)) < 1e-9 * max(1.0, abs(mu)) + 1e-12:
-            best = entry
-    return best
 
 
 def fmt_mu(x) -> str:
@@ -430,24 +224,60 @@ def save(fig, out_dir, name) -> list[Path]:
     return paths
 
 
+# line style of a fitted region by the shape its fit found
+FIT_STYLE = {"cos": dict(ls="-", lw=1.0), "cosh": dict(ls=":", lw=1.3)}
+FIT_LABEL = {"cos": r"$\cos$ fit", "cosh": r"$\cosh$ fit"}
+
+
+@dataclass
+class SystemView:
+    """What the profile figures draw of one system, from values.json."""
+    values: dict
+    y_frac: np.ndarray
+
+    @property
+    def Ly(self):
+        return self.values["Ly"]
+
+    @property
+    def y_int(self):
+        return self.values["interface"] * self.values["Ly"]
+
+    @property
+    def used(self):
+        return np.asarray(self.values["layers_used"], bool)
+
+    @property
+    def lower(self):
+        return self.y_frac < self.values["interface"]
+
+    def fit_lines(self, n=200):
+        """[(shape, y, g)] of the lower and upper fitted laws over their regions."""
+        out = []
+        for side in ("lo", "up"):
+            v = self.values
+            y_c, hw = v[f"y_c_{side}"], v[f"half_width_{side}"]
+            y = np.linspace(y_c - hw, y_c + hw, n)
+            out.append((v[f"shape_{side}"], y, curve(v[f"shape_{side}"], v[f"A_{side}"]["mean"],
+                                                     v[f"k_{side}"]["mean"], y_c, y)))
+        return out
+
+
 @dataclass
 class Context:
-    """What every figure script gets: the tables, the fits, the values that
-    go into values.json and, if available, the model prediction."""
+    """What every figure script gets: the tables and values.json."""
     tables: Tables
-    fits: dict
     values: dict
-    model: dict | None = None
     notes: list = field(default_factory=list)
 
+    def system(self, name) -> SystemView:
+        return SystemView(self.values["systems"][name],
+                          self.tables.profiles[name].get("y_frac"))
+
     def model_profile(self, system):
-        """The model's predicted γ̇(y)/γ̇_glob for one system, or None."""
-        try:
-            prof = self.model["systems"][system]["prediction"]["profile"]
-            y = np.asarray(prof["y"], float)
-            g = np.asarray(prof["shear_rate_ratio"], float)
-        except (TypeError, KeyError, ValueError):
+        """The model's predicted γ̇(y)/γ̇_glob for one system (None if the
+        model could not predict it; values.json notes say why)."""
+        prof = self.values["model"]["systems"][system]["prediction"]["profile"]
+        if prof is None:
             return None
-        if y.shape != g.shape or y.size < 2:
-            return None
-        return y, g
+        return np.asarray(prof["y"], float), np.asarray(prof["shear_rate_ratio"], float)

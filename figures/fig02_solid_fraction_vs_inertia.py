@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .common import (COLOR, LABEL, LEGEND_LOCS, Context, emptiest_inset,
-                     errorbar, finite, legend_clear_of, log_limits, mean_err,
+                     errorbar, finite, legend_clear_of, log_limits, mean_and_err,
                      new_figure, save)
 
 NAME = "fig02_solid_fraction_vs_inertia"
@@ -48,9 +48,9 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
     """Main panel value(I) and log–log inset of sign·(value − crit)."""
     tab = ctx.tables.inertia
     series, random = split_kinds(tab)
-    sweep = ctx.tables.critical.get("inertia_sweep", {})
-    crit, crit_err = mean_err(sweep.get(crit_key))
-    slope, slope_err = mean_err(sweep.get(slope_key))
+    sweep = ctx.values["inertia_sweep"]
+    crit, crit_err = mean_and_err(sweep.get(crit_key))
+    slope, slope_err = mean_and_err(sweep.get(slope_key))
 
     fig = new_figure()
     ax = fig.add_subplot(111)

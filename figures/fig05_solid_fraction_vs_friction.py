@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .common import (COLOR, LABEL, LEGEND_LOCS, Context, errorbar, finite,
-                     legend_clear_of, mean_err, new_figure, save)
+                     legend_clear_of, mean_and_err, new_figure, save)
 
 NAME = "fig05_solid_fraction_vs_friction"
 
@@ -33,14 +33,14 @@ def inertia_label(tab):
 def crit_points(ctx: Context, key):
     """(friction, mean, err, dispersity) of the I → 0 extrapolations."""
     out = []
-    crit = ctx.tables.critical
+    crit = ctx.values
     for k, entry in crit.get("materials", {}).items():
-        m, e = mean_err(entry.get(key))
+        m, e = mean_and_err(entry.get(key))
         mu = entry.get("friction", k)
         if finite(m) and finite(mu):
             out.append((float(mu), m, e, entry.get("dispersity", "mono")))
     sweep = crit.get("inertia_sweep", {})
-    m, e = mean_err(sweep.get(key))
+    m, e = mean_and_err(sweep.get(key))
     if finite(m) and finite(sweep.get("friction")):
         out.append((float(sweep["friction"]), m, e, sweep.get("dispersity", "poly")))
     return out

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, Rectangle
 
-from .common import COLOR, Context, finite, fmt_mu, new_figure, panel_label, save
+from .common import COLOR, FIT_STYLE, Context, fmt_mu, new_figure, panel_label, save
 
 NAME = "fig08_schematic_profiles"
 
@@ -71,14 +71,13 @@ def plot(ctx: Context, out_dir, system="A"):
     ax_b.set_ylim(0, 1)
 
     # (c) naive strain profile
-    g_lo = naive.get("strain_ratio_lower", np.nan)
-    g_lo = g_lo if finite(g_lo) else 1.0 / yi
+    g_lo = naive["strain_ratio_lower"]
     g_naive = np.where(yy < yi, g_lo, 0.0)
     ax_c.plot(g_naive, yy, color="k", lw=1.1)
 
     # (d) observed profile of system A with its fits
     prof = ctx.tables.profiles[system]
-    fit = ctx.fits[system]
+    fit = ctx.system(system)
     y_frac = prof.get("y") / fit.Ly
     g = prof.get("shear_rate_ratio")
     ok = np.isfinite(g) & np.isfinite(y_frac)
@@ -86,11 +85,8 @@ def plot(ctx: Context, out_dir, system="A"):
               markersize=2.6, markeredgewidth=0.6, zorder=3)
     ax_d.plot(g[ok & ~fit.used], y_frac[ok & ~fit.used], "o", color=COLOR[system],
               markerfacecolor="white", markersize=2.6, markeredgewidth=0.6, zorder=3)
-    for reg, ls in ((fit.lo, "-"), (fit.up, ":")):
-        if reg.ok:
-            ys = np.linspace(*reg.y_range, 200)
-            ax_d.plot(reg.curve(ys), ys / fit.Ly, ls=ls, color=COLOR[system],
-                      lw=1.0 if ls == "-" else 1.3)
+    for shape, ys, gs in fit.fit_lines():
+        ax_d.plot(gs, ys / fit.Ly, color=COLOR[system], **FIT_STYLE[shape])
     ax_d.plot(g_naive, yy, color="0.6", lw=0.8, ls="--", zorder=1)
     gmax = max(g_lo, float(np.nanmax(g[ok])) if ok.any() else 0.0)
     for ax in (ax_c, ax_d):

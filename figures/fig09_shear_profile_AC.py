@@ -1,8 +1,8 @@
 """Fig. 9: normalised shear strain γ(y)/γ_glob (= γ̇(y)/γ̇_glob) of systems A
 (circles) and C (squares) against y, the interface as a double vertical line.
-Lines: A_lo cos(k_lo (y − y_c)) in the lower material (solid) and
-A_up cosh(k_up (y − y_c)) in the upper one (dotted), y_c the middle of each
-region.  Filled symbols: layers used in the fits; open: layers next to an
+Lines: the fitted law of each material, A cos(k (y − y_c)) (solid) or
+A cosh(k (y − y_c)) (dotted), whichever shape its fit found (values.json),
+y_c the middle of each region.  Filled symbols: layers used in the fits; open: layers next to an
 interface, left out.  If the nonlocal model has produced a prediction it is
 drawn dashed grey.
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.lines import Line2D
 
-from .common import (COLOR, LABEL, Context, errorbar, fmt_mu, interface_line,
-                     new_figure, save)
+from .common import (COLOR, FIT_LABEL, FIT_STYLE, LABEL, Context, errorbar, fmt_mu,
+                     interface_line, new_figure, save)
 
 NAME = "fig09_shear_profile_AC"
 
@@ -32,9 +32,10 @@ def plot_profiles(ctx: Context, systems, markers):
     ymax = 0.0
     interfaces = []
     model_drawn = False
+    shapes = set()
     for s, marker in zip(systems, markers):
         prof = ctx.tables.profiles[s]
-        fit = ctx.fits[s]
+        fit = ctx.system(s)
         color = COLOR[s]
         y = prof.get("y")
         g = prof.get("shear_rate_ratio")
@@ -45,11 +46,9 @@ def plot_profiles(ctx: Context, systems, markers):
                  markersize=ms, zorder=3)
         errorbar(ax, y[~used], g[~used], err[~used], marker=marker, color=color,
                  markerfacecolor="white", markersize=ms, zorder=3)
-        for reg, ls in ((fit.lo, "-"), (fit.up, ":")):
-            if reg.ok:
-                yy = np.linspace(*reg.y_range, 200)
-                ax.plot(yy, reg.curve(yy), ls=ls, color=color,
-                        lw=1.0 if ls == "-" else 1.3, zorder=2)
+        for shape, yy, gg in fit.fit_lines():
+            ax.plot(yy, gg, color=color, zorder=2, **FIT_STYLE[shape])
+            shapes.add(shape)
         mp = ctx.model_profile(s)
         if mp is not None:
             ax.plot(mp[0], mp[1], ls="--", color=COLOR["model"], lw=1.0, zorder=1)
@@ -61,7 +60,7 @@ def plot_profiles(ctx: Context, systems, markers):
             ymax = max(ymax, float(finite.max()))
         interfaces.append((s, fit.y_int))
         ax.set_xlim(0.0, max(ax.get_xlim()[1], fit.Ly))
-    Ly = max(ctx.fits[s].Ly for s in systems)
+    Ly = max(ctx.system(s).Ly for s in systems)
     ax.set_xlim(0.0, Ly)
     ax.set_ylim(0.0, ymax * 1.12 if ymax > 0 else 1.0)
     # one double line per distinct interface position, named if they differ
@@ -79,8 +78,8 @@ def plot_profiles(ctx: Context, systems, markers):
             ax.text(yi, 0.03, ", ".join(names), transform=ax.get_xaxis_transform(),
                     ha="center", va="bottom", fontsize=7,
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none"))
-    handles += [Line2D([], [], color="0.3", ls="-", label=r"$\cos$ fit (lower material)"),
-                Line2D([], [], color="0.3", ls=":", lw=1.3, label=r"$\cosh$ fit (upper material)")]
+    handles += [Line2D([], [], color="0.3", label=FIT_LABEL[shape], **FIT_STYLE[shape])
+                for shape in sorted(shapes)]
     if model_drawn:
         handles.append(Line2D([], [], color=COLOR["model"], ls="--", label="model prediction"))
     ax.set_xlabel(LABEL["y"])

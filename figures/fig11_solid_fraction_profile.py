@@ -6,23 +6,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import (COLOR, LABEL, Context, errorbar, finite, fmt_mu,
-                     interface_line, material, mean_err, new_figure, save)
+from .common import (COLOR, LABEL, Context, errorbar, fmt_mu, interface_line,
+                     mean_and_err, new_figure, save)
 
 NAME = "fig11_solid_fraction_profile"
 
 
 def plot(ctx: Context, out_dir, system="A"):
     prof = ctx.tables.profiles[system]
-    fit = ctx.fits[system]
+    fit = ctx.system(system)
+    phi_profile = ctx.values[f"phi_profile_{system}"]
     row = ctx.tables.system(system)
     y, phi, err = prof.get("y"), prof.get("phi"), prof.err("phi")
     fig = new_figure(height_ratio=0.84)
     ax = fig.add_subplot(111)
     colors = {"lo": COLOR["poly"], "up": COLOR["mono"]}
     vals = list(phi[np.isfinite(phi)])
-    for side, region, mu in (("lo", fit.lower, row["friction"]),
-                             ("up", ~fit.lower, row["friction_upper"])):
+    for side, region, mu, where in (("lo", fit.lower, row["friction"], "lower"),
+                                    ("up", ~fit.lower, row["friction_upper"], "upper")):
         c = colors[side]
         m_used = region & fit.used
         m_skip = region & ~fit.used
@@ -31,14 +32,11 @@ def plot(ctx: Context, out_dir, system="A"):
                  label=label, zorder=3)
         errorbar(ax, y[m_skip], phi[m_skip], err[m_skip], marker="o", color=c,
                  markerfacecolor="white", zorder=3)
-        entry = material(ctx.tables.critical, mu)
-        pc, pe = mean_err(entry.get("phi_crit")) if entry else (np.nan, np.nan)
-        if finite(pc):
-            ax.axhline(pc, color=c, ls="--", lw=0.9, zorder=1,
-                       label=rf"$\Phi_\mathrm{{crit}}(\mu={fmt_mu(mu)})$")
-            if finite(pe) and pe > 0:
-                ax.axhspan(pc - pe, pc + pe, color=c, alpha=0.12, lw=0, zorder=0)
-            vals.append(pc)
+        pc, pe = mean_and_err(phi_profile[where]["phi_crit"])
+        ax.axhline(pc, color=c, ls="--", lw=0.9, zorder=1,
+                   label=rf"$\Phi_\mathrm{{crit}}(\mu={fmt_mu(mu)})$")
+        ax.axhspan(pc - pe, pc + pe, color=c, alpha=0.12, lw=0, zorder=0)
+        vals.append(pc)
     ax.set_xlim(0.0, fit.Ly)
     if vals:
         lo, hi = min(vals), max(vals)

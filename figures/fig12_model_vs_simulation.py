@@ -7,32 +7,17 @@ marks the system, the marker the calibration of ell: on system A alone (open
 circles; A's own mu_eff is then an input, not a prediction) or on all three
 systems (filled squares).  The dashed line is perfect agreement.
 
-    main(values, out_dir)   values["model"] is what pipeline.nonlocal_model.predict returned
-
-Standalone:  /usr/bin/python3 figures/fig12_model_vs_simulation.py values.json OUT_DIR
+values.json["model"] is what pipeline.nonlocal_model.predict returned.
 """
 from __future__ import annotations
 
-import json
 import math
-import sys
-from pathlib import Path
 
-import matplotlib
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
+from .common import COLOR, Context, new_figure, save
 
 NAME = "fig12_model_vs_simulation"
-STYLE = Path(__file__).resolve().parent / "style.mplstyle"
-# used only when the shared style sheet is absent
-FALLBACK_RC = {"font.size": 8, "axes.labelsize": 8, "axes.titlesize": 8, "xtick.labelsize": 7,
-               "ytick.labelsize": 7, "legend.fontsize": 7, "lines.markersize": 4,
-               "axes.linewidth": 0.6, "xtick.direction": "in", "ytick.direction": "in",
-               "xtick.top": True, "ytick.right": True, "savefig.dpi": 300}
-SYSTEM_COLOURS = {"A": "C0", "B": "C2", "C": "C3"}   # as in figures/common.py
-OTHER_COLOURS = ["C4", "C5", "C1"]
 QUANTITIES = [  # key, panel title
     ("mu_eff", r"$\mu_\mathrm{eff}$"),
     ("k_lo", r"$k_\mathrm{lo}$  [1/$r$]"),
@@ -159,12 +144,12 @@ def _panel(ax, model, key, title, cal_keys, colours):
         ax.locator_params(axis="both", nbins=4)
 
 
-def _draw(model, out_dir):
+def plot(ctx: Context, out_dir):
+    model = ctx.values["model"]
     cal_keys = _calibration_keys(model)
     names = sorted(_systems(model))
-    colours = {name: SYSTEM_COLOURS.get(name, OTHER_COLOURS[i % len(OTHER_COLOURS)])
-               for i, name in enumerate(names)}
-    fig = plt.figure(figsize=(3.4, 3.5), layout="constrained")
+    colours = {name: COLOR[name] for name in names}
+    fig = new_figure(height_ratio=1.03, layout="constrained")
     gs = fig.add_gridspec(3, 2, height_ratios=[0.21, 1, 1])
     leg_ax = fig.add_subplot(gs[0, :])
     leg_ax.axis("off")
@@ -189,27 +174,4 @@ def _draw(model, out_dir):
     col2 = handles[n_sys:] + [blank] * (rows - n_cal)
     leg_ax.legend(handles=col1 + col2, loc="center", ncol=2, handletextpad=0.2,
                   columnspacing=1.0, borderaxespad=0, labelspacing=0.2)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / f"{NAME}.pdf", out_dir / f"{NAME}.png"]
-    for p in paths:
-        fig.savefig(p, dpi=300 if p.suffix == ".png" else None)
-    plt.close(fig)
-    return paths
-
-
-def main(values: dict, out_dir: Path):
-    """Write OUT_DIR/fig12_model_vs_simulation.{pdf,png} from values["model"]."""
-    out_dir = Path(out_dir)
-    model = values.get("model", {}) if isinstance(values, dict) else {}
-    if STYLE.exists():
-        with plt.style.context(str(STYLE)):
-            return _draw(model, out_dir)
-    with plt.rc_context(FALLBACK_RC):
-        return _draw(model, out_dir)
-
-
-if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit(f"usage: {sys.argv[0]} values.json OUT_DIR")
-    for path in main(json.loads(Path(sys.argv[1]).read_text()), Path(sys.argv[2])):
-        print(path)
+    return save(fig, out_dir, NAME)

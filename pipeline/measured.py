@@ -81,3 +81,9 @@ def jsonable(obj):
     if isinstance(obj, Path):
         return str(obj)
     return obj
+
+
+def mean_and_err(rec) -> tuple[float, float]:
+    """(mean, err) of a record as floats, NaN for whatever is unknown."""
+    value = from_record(rec)
+    return value.nominal_value, value.std_dev
