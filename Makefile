@@ -13,10 +13,11 @@ FIG_OUT ?= figures/out
 DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   nlohmann-json3-dev libcli11-dev libgtest-dev \
   python3-numpy python3-scipy python3-matplotlib python3-pytest \
+  python3-jsonschema python3-uncertainties python3-tomli-w \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils
 
-.PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse figures paper status clean
+.PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse values figures paper status clean
 
 all: sim
 
@@ -38,7 +39,7 @@ setup:
 	  fi; \
 	fi
 	@test -x $(PYTHON) || { echo "setup: $(PYTHON) not found (set PYTHON=...)"; exit 1; }
-	@$(PYTHON) -c "import numpy, scipy, matplotlib, pytest" || { echo "setup: $(PYTHON) cannot import numpy/scipy/matplotlib/pytest"; exit 1; }
+	@$(PYTHON) -c "import numpy, scipy, matplotlib, pytest, jsonschema, uncertainties, tomli_w" || { echo "setup: $(PYTHON) cannot import numpy/scipy/matplotlib/pytest/jsonschema/uncertainties/tomli_w"; exit 1; }
 
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
@@ -71,12 +72,15 @@ status: sim
 analyse: simulate
 	$(PYTHON) -m pipeline analyse --profile $(PROFILE) --results $(RESULTS) --binary $(BIN)
 
-figures: analyse
+values: analyse
+	$(PYTHON) -m pipeline values --profile $(PROFILE) --results $(RESULTS)
+
+figures: values
 	$(PYTHON) -m figures --results $(RESULTS) --profile $(PROFILE) --out $(FIG_OUT)
 
 paper: setup
-	$(PYTHON) paper/build_paper.py --values $(FIG_OUT)/values.json --figures $(FIG_OUT) \
-	  --profiles pipeline/profiles --profile $(PROFILE) --results $(RESULTS) --build paper/build
+	$(PYTHON) -m paper.build_paper --values $(RESULTS)/$(PROFILE)/values.json --figures $(FIG_OUT) \
+	  --profiles pipeline/profiles --profile $(PROFILE) --build paper/build
 
 clean:
 	rm -rf $(BUILD_DIR) paper/build $(FIG_OUT)

@@ -13,7 +13,7 @@ import matplotlib
 
 from pipeline.measured import finite, mean_and_err  # noqa: F401  (used by the figures)
 from pipeline.profile_fits import curve
-from pipeline.tables import SYSTEMS, Tables, material  # noqa: F401
+from pipeline.tables import Tables
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Build the write-up: generate its inputs, run latexmk, check the log.
 
-    /usr/bin/python3 paper/build_paper.py --values figures/out/values.json \
+    /usr/bin/python3 -m paper.build_paper --values results/quick/values.json \
         --figures figures/out --profiles pipeline/profiles --profile quick \
-        --results results --build paper/build
+        --build paper/build
 
 takes the arguments of make_variables.py, plus ``--tex`` (default
 paper/reproduction.tex). The PDF is <build>/<tex stem>.pdf. Exit status:
-0 built and clean; 1 LaTeX failed (a missing figure is a LaTeX error);
-2 bad input; 3 the log reports undefined or multiply defined references or
+0 built and clean; 1 LaTeX failed; 2 bad input (values.json unreadable or
+without a key the text needs, a figure missing); 3 the log reports undefined or multiply defined references or
 citations, or labels that did not settle. Only ``--check-log LOG`` runs the
 last step alone.
 """
@@ -21,8 +21,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import make_variables  # noqa: E402
+from . import make_variables
 
 PAPER_DIR = make_variables.PAPER_DIR
 

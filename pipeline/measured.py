@@ -27,11 +27,6 @@ def finite(x) -> bool:
         return False
 
 
-def is_number(x) -> bool:
-    """An int or float that is not a bool (finite or not)."""
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
 def measured(mean, err=NAN) -> UFloat:
     """A number with a standard error; NaN for whatever is unknown."""
     return ufloat(float(mean) if finite(mean) else NAN, float(err) if finite(err) else NAN)

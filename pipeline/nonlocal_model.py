@@ -820,7 +820,8 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
                               "k_up": dict(zip(("mean", "err"), s["k_up"])),
                               "A_lo_over_A_up": dict(zip(("mean", "err"), s["ratio"]))},
                  "lever_rule_mu_eff": _null_stat(),
-                 "mu_eff_window": {"lower": None, "upper": None}}
+                 "mu_eff_window": {"lower": None, "upper": None},
+                 "strain_fraction_lower": None}
         pf = {"k_ratio_model": _null_stat(), "k_ratio_measured": _null_stat(), "notes": ""}
         blank = _prediction_entry(s, float("nan"), None, None)
         entry[f"prediction_{tag}"] = blank

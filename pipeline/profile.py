@@ -19,12 +19,8 @@ class ProfileError(ValueError):
 
 # --- value checks: each returns the (possibly converted) value or raises ------
 
-def _is_number(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def number(value, where):
-    if not _is_number(value):
+    if not simconfig.is_number(value):
         raise ProfileError(f"{where} must be a number, got {value!r}")
     return float(value)
 
@@ -183,33 +179,27 @@ INERTIA_SET = Table({
     }), R),
 })
 
-FRICTION_SET = Table({
-    "grains": (count, R),
-    "frictions": (list_of(non_negative), R),
-    "strain": (positive, R),
-    "seed": (seed, 1),
-    "simulator": (simulator_tables, {}),
-}, variants=Table({
+# the dispersity of a friction sweep and the grains of the systems
+RADII_AND_INERTIA = {
     "radius_min": (positive, R),
     "radius_max": (positive, R),
     "inertia": (positive, R),
-}), min_variants=1)
+}
+SWEEP_FIELDS = {
+    "grains": (count, R),
+    "strain": (positive, R),
+    "seed": (seed, 1),
+    "simulator": (simulator_tables, {}),
+}
 
-SYSTEMS_SET = Table({
-    "grains": (count, R),
-    "radius_min": (positive, R),
-    "radius_max": (positive, R),
-    "inertia": (positive, R),
-    "strain": (positive, R),
-    "aspect": (aspect, R),
-    "layers": (count, R),
-    "seed": (seed, 1),
-    "simulator": (simulator_tables, {}),
-}, variants=Table({
-    "friction": (non_negative, R),
-    "friction_upper": (non_negative, R),
-    "interface": (fraction, R),
-}), min_variants=1)
+FRICTION_SET = Table({**SWEEP_FIELDS, "frictions": (list_of(non_negative), R)},
+                     variants=Table(RADII_AND_INERTIA), min_variants=1)
+
+SYSTEMS_SET = Table({**SWEEP_FIELDS, **RADII_AND_INERTIA,
+                     "aspect": (aspect, R), "layers": (count, R)},
+                    variants=Table({"friction": (non_negative, R),
+                                    "friction_upper": (non_negative, R),
+                                    "interface": (fraction, R)}), min_variants=1)
 
 CRITICAL_SET = Table({
     **GRAIN_FIELDS,

@@ -62,7 +62,8 @@ class SimConfigError(ValueError):
     """A simulator key or value that the simulator would reject."""
 
 
-def _is_number(value):
+def is_number(value):
+    """An int or float that is not a bool."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -75,10 +76,10 @@ def coerce_value(section, key, value):
             raise SimConfigError(f"{name} must be an integer, got {value!r}")
         return int(value)
     if kind == FLOAT:
-        if not _is_number(value):
+        if not is_number(value):
             raise SimConfigError(f"{name} must be a number, got {value!r}")
         return float(value)
-    if not (isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))):
+    if not (isinstance(value, list) and len(value) == 3 and all(map(is_number, value))):
         raise SimConfigError(f"{name} must be a list of 3 numbers, got {value!r}")
     return [float(v) for v in value]
 

@@ -40,11 +40,19 @@ TEST(Observables, BlockAverageSeesCorrelations) {
     EXPECT_GT(m.err, 0.6 / std::sqrt(128.0));
 }
 
-TEST(Observables, LinearVelocityProfileGivesUnitShearRateRatio) {
+namespace {
+// A 10 x 20 x 10 cell sheared at v_shear = 0.8.
+ShearedCell test_cell() {
     ShearedCell cell;
     cell.Lx = cell.Lz = 10.0;
     cell.Ly = 20.0;
     cell.v_shear = 0.8;
+    return cell;
+}
+}  // namespace
+
+TEST(Observables, LinearVelocityProfileGivesUnitShearRateRatio) {
+    const ShearedCell cell = test_cell();
     Grains g;
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -73,10 +81,7 @@ TEST(Observables, LayerErrorsAreTheStandardErrorOfIndependentConfigurations) {
     // 1000 independent configurations (more than kMaxBlocks, so blocks merge):
     // each layer's error must be the plain standard error of its per-call
     // solid fraction, and the totals the mean of the calls.
-    ShearedCell cell;
-    cell.Lx = cell.Lz = 10.0;
-    cell.Ly = 20.0;
-    cell.v_shear = 0.8;
+    const ShearedCell cell = test_cell();
     ContactSolver none;
     const int layers = 8, calls = 1000;
     const std::vector<double> stream(layers, 0.0);
@@ -109,10 +114,7 @@ TEST(Observables, LayerErrorsAreTheStandardErrorOfIndependentConfigurations) {
 }
 
 TEST(Observables, LayerErrorsNeedTwoBlocks) {
-    ShearedCell cell;
-    cell.Lx = cell.Lz = 10.0;
-    cell.Ly = 20.0;
-    cell.v_shear = 0.8;
+    const ShearedCell cell = test_cell();
     ContactSolver none;
     std::mt19937 rng(5);
     LayerProfile p(4);
