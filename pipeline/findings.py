@@ -96,16 +96,16 @@ def system_entry(tables: Tables, fit: SystemFit, name: str) -> dict:
 
 
 def phi_profile(tables: Tables, fit: SystemFit, name: str) -> dict:
-    """Mean Φ(y) of the fitted layers of each material against its Φ_crit
-    (error: the layer errors of the mean, the layers taken as independent)."""
+    """Mean Φ(y) of the fitted layers of each material against its Φ_crit;
+    error: the standard error of that mean from the scatter of the layers."""
     prof = tables.profiles[name]
     row = tables.system(name)
-    phi, err = prof.get("phi"), prof.err("phi")
+    phi = prof.get("phi")
     out = {}
     for side, region, mu in (("lower", fit.lower, row["friction"]),
                              ("upper", ~fit.lower, row["friction_upper"])):
-        m = region & fit.used
-        mean = mean_of([measured(p, e) for p, e in zip(phi[m], err[m])])
+        layers = phi[region & fit.used]
+        mean = measured(np.mean(layers), np.std(layers, ddof=1) / np.sqrt(layers.size))
         pc = from_record(material(tables.critical, mu)["phi_crit"])
         out[side] = {"friction": float(mu), "phi": mean, "phi_crit": pc,
                      "phi_minus_phi_crit": mean - pc}

@@ -45,6 +45,8 @@ MAX_LAG = 2                # neighbour correlations estimated: lags 1 and 2
 MIN_LAG_PAIRS = 4          # fewest residual pairs for a correlation estimate
 COSH_LIMIT = 12.0          # largest k·half_width of a cosh
 COS_LIMIT = 0.999 * math.pi / 2
+# smallest eigenvalue allowed for the estimated correlation matrix
+MIN_EIGENVALUE = 1e-3
 
 
 class FitError(ValueError):
@@ -129,7 +131,7 @@ def positive_definite_rho(rho, n=64):
     rho = np.asarray(rho, float)
     for _ in range(60):
         R = correlation_matrix(np.arange(n), rho)
-        if np.linalg.eigvalsh(R)[0] > 1e-3:
+        if np.linalg.eigvalsh(R)[0] > MIN_EIGENVALUE:
             return rho
         rho = 0.9 * rho
     return np.zeros_like(rho)

@@ -9,6 +9,7 @@ GRANULAR_SMOKE_RESULTS to a folder to keep those results between sessions
 `fake_binary` is an executable wrapper around fake_granular_shear.py, for
 testing the runner's logic in seconds.
 """
+import json
 import os
 import pathlib
 import subprocess
@@ -92,3 +93,24 @@ def smoke_results(tmp_path_factory):
         if result.returncode != 0:
             pytest.fail(_smoke_failure(step[0], result))
     return root
+
+
+def run_module(module, *args, timeout=900):
+    """`python3 -m MODULE ARGS` from the repository root; returns CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", module, *map(str, args)], cwd=REPO_ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="session")
+def synthetic_stage(tmp_path_factory):
+    """Synthetic tables with known truth (synthetic_tables.py) through
+    `pipeline values` and `figures`: (results root, values dict, figure folder)."""
+    from synthetic_tables import write_synthetic_results
+    root = write_synthetic_results(tmp_path_factory.mktemp("synthetic-results"))
+    figs = tmp_path_factory.mktemp("synthetic-figures")
+    for module, args in (("pipeline", ("values", "--profile", "synthetic", "--results", root)),
+                         ("figures", ("--results", root, "--profile", "synthetic", "--out", figs))):
+        result = run_module(module, *args)
+        assert result.returncode == 0, result.stderr
+    values = json.loads((root / "synthetic" / "values.json").read_text())
+    return root, values, figs

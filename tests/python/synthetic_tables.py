@@ -48,22 +48,25 @@ SLOPE_PHI = -0.5
 SLOPE_MU = 1.0
 
 
+def true_state(mu, inertia):
+    """The noiseless Φ, μ_eff, σxx/σyy, σzz/σyy, σyy/p for friction mu at I."""
+    # saturating forms whose small-I slopes are SLOPE_PHI and SLOPE_MU
+    return {"phi": phi_crit_of(mu) + SLOPE_PHI * inertia / (1.0 + 2.0 * inertia),
+            "mu_eff": mu_crit_of(mu) + SLOPE_MU * inertia / (1.0 + 2.5 * inertia),
+            "sxx_syy": 1.0 + 0.4 * inertia,
+            "szz_syy": 1.0 - szz_weakening_of(mu) + 0.2 * inertia,
+            "syy": 1.0}
+
+
 def state(mu, inertia, rng, rel_noise=1.0):
     """Φ, μ_eff, σxx/σyy, σzz/σyy, σyy/p with errors, for friction mu at I."""
     inertia = float(inertia)
-    # saturating forms whose small-I slopes are SLOPE_PHI and SLOPE_MU
-    phi = phi_crit_of(mu) + SLOPE_PHI * inertia / (1.0 + 2.0 * inertia)
-    mu_eff = mu_crit_of(mu) + SLOPE_MU * inertia / (1.0 + 2.5 * inertia)
-    sxx = 1.0 + 0.4 * inertia
-    szz = 1.0 - szz_weakening_of(mu) + 0.2 * inertia
-    syy = 1.0
     # smaller I: shorter strain in practice, so larger errors
     scale = rel_noise * (1.0 + 0.3 * math.log10(1e-1 / max(inertia, 1e-6)))
     errs = {"phi": 4e-5 * scale, "mu_eff": 1.5e-3 * scale,
             "sxx_syy": 3e-3 * scale, "szz_syy": 3e-3 * scale,
             "syy": 2e-3 * scale}
-    means = {"phi": phi, "mu_eff": mu_eff, "sxx_syy": sxx, "szz_syy": szz,
-             "syy": syy}
+    means = true_state(mu, inertia)
     row = {}
     for name in VALUES:
         row[name] = means[name] + rng.normal(0.0, errs[name])
@@ -140,6 +143,13 @@ def _snapshot(rng, Lx=20.0, Ly=40.0, Lz=20.0):
     return rows, [Lx, Ly, Lz]
 
 
+# Two-material systems: lower/upper friction, interface, k_lo, k_up, A_lo/A_up.
+SYSTEMS_TRUTH = {"A": (0.1, 0.2, 0.5, 0.020, 0.030, 1.15),
+                 "B": (0.1, 0.2, 0.7, 0.016, 0.045, 1.10),
+                 "C": (0.1, 0.5, 0.5, 0.028, 0.020, 1.60)}
+# Friction sweep: its inertia number per dispersity and its frictions.
+FRICTION_SWEEP_INERTIA = {"poly": 5.2e-3, "mono": 4.5e-3}
+FRICTION_SWEEP = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 # The noise of the synthetic shear profiles: marginal standard deviation per
 # layer, correlated between neighbouring layers (correlated_noise).
 PROFILE_NOISE = 0.03
@@ -183,8 +193,8 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
 
     # --- friction sweep ----------------------------------------------------
     rows = []
-    for dispersity, I in (("poly", 5.2e-3), ("mono", 4.5e-3)):
-        for mu in (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0):
+    for dispersity, I in FRICTION_SWEEP_INERTIA.items():
+        for mu in FRICTION_SWEEP:
             r = {"dispersity": dispersity, "friction": mu, "inertia": I}
             r.update(state(mu, I, rng, rel_noise=0.7))
             rows.append(r)
@@ -208,11 +218,8 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
     # --- two-material systems ---------------------------------------------
     Lx = Lz = 20.0
     Ly = 85.0
-    systems = {"A": (0.1, 0.2, 0.5, 0.020, 0.030, 1.15),
-               "B": (0.1, 0.2, 0.7, 0.016, 0.045, 1.10),
-               "C": (0.1, 0.5, 0.5, 0.028, 0.020, 1.60)}
     rows = []
-    for name, (mlo, mup, interface, k_lo, k_up, ratio) in systems.items():
+    for name, (mlo, mup, interface, k_lo, k_up, ratio) in SYSTEMS_TRUTH.items():
         mu_eff = 0.275 + rng.normal(0, 0.002)
         rows.append({"system": name, "friction": mlo, "friction_upper": mup,
                      "interface": interface, "inertia": 5e-4, "Lx": Lx,

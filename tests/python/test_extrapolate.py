@@ -9,12 +9,22 @@ from scipy.optimize import curve_fit
 from pipeline.extrapolate import FitError, extrapolate_to_zero, fit_line, select_small_x
 
 
-def test_exact_line_is_recovered():
+def statistical_errors(x, sigma):
+    """Intercept and slope errors of a weighted line from the stated errors alone."""
+    x, w = np.asarray(x, float), 1.0 / np.asarray(sigma, float) ** 2
+    s, sx, sxx = w.sum(), (w * x).sum(), (w * x * x).sum()
+    det = s * sxx - sx ** 2
+    return math.sqrt(sxx / det), math.sqrt(s / det)
+
+
+def test_exact_line_keeps_its_statistical_errors():
+    """No scatter (χ² = 0): the errors are the stated ones, not shrunk to 0."""
     x = np.array([1e-4, 2e-4, 5e-4, 1e-3])
     fit = fit_line(x, 0.6 - 0.5 * x, np.full(4, 1e-3))
     assert fit.intercept == pytest.approx(0.6, abs=1e-12)
     assert fit.slope == pytest.approx(-0.5, rel=1e-8)
-    assert fit.intercept_err < 1e-10   # no scatter: χ² scaling shrinks the error to 0
+    assert fit.reduced_chi2 == pytest.approx(0.0, abs=1e-12)
+    assert (fit.intercept_err, fit.slope_err) == pytest.approx(statistical_errors(x, [1e-3] * 4))
 
 
 def test_two_points_use_the_given_errors():
@@ -26,14 +36,19 @@ def test_two_points_use_the_given_errors():
     assert math.isnan(fit.reduced_chi2)
 
 
-def test_matches_scipy_weighted_fit_with_scaled_covariance():
+@pytest.mark.parametrize("scatter", [3.0, 0.3])
+def test_errors_are_scaled_by_chi2_only_upwards(scatter):
+    """Scatter larger than the errors (χ²_red > 1) widens them like
+    curve_fit(absolute_sigma=False); smaller scatter leaves the statistical
+    errors (curve_fit(absolute_sigma=True))."""
     rng = np.random.default_rng(5)
     x = np.array([1e-3, 2e-3, 3e-3, 5e-3, 8e-3])
     sigma = np.array([1e-3, 2e-3, 1e-3, 3e-3, 2e-3])
-    y = 0.314 + 1.2 * x + rng.normal(0, sigma)
+    y = 0.314 + 1.2 * x + scatter * rng.normal(0, sigma)
     fit = fit_line(x, y, sigma)
+    assert (fit.reduced_chi2 > 1) == (scatter > 1)
     params, covariance = curve_fit(lambda x, a, b: a + b * x, x, y, sigma=sigma,
-                                   absolute_sigma=False)
+                                   absolute_sigma=scatter < 1)
     assert (fit.intercept, fit.slope) == pytest.approx(tuple(params), rel=1e-6)
     assert (fit.intercept_err, fit.slope_err) == pytest.approx(
         tuple(np.sqrt(np.diag(covariance))), rel=1e-6)
@@ -70,12 +85,14 @@ def test_too_few_points_is_an_error():
     with pytest.raises(FitError):
         select_small_x([1e-3, 2e-3, 5e-3], x_max=1.5e-3)
     with pytest.raises(FitError):
-        fit_line([1e-3, 1e-3], [0.5, 0.6])
+        fit_line([1e-3, 1e-3], [0.5, 0.6], [0.1, 0.1])
 
 
-def test_missing_errors_mean_equal_weights():
-    x, y = [1.0, 2.0, 3.0], [1.0, 2.1, 2.9]
-    assert fit_line(x, y, [0.0, 0.0, 0.0]).intercept == pytest.approx(fit_line(x, y).intercept)
+@pytest.mark.parametrize("errors", [None, [0.1, None, 0.1], [0.0, 0.1, 0.1],
+                                    [0.1, -0.1, 0.1], [0.1, float("nan"), 0.1]])
+def test_missing_or_non_positive_errors_are_an_error(errors):
+    with pytest.raises(FitError):
+        fit_line([1.0, 2.0, 3.0], [1.0, 2.1, 2.9], errors)
 
 
 def test_analysis_recovers_the_fake_simulators_law(fake_smoke_results):
@@ -90,6 +107,11 @@ def test_analysis_recovers_the_fake_simulators_law(fake_smoke_results):
         assert entry["phi_crit"]["mean"] == pytest.approx(phi_crit, abs=5 * entry["phi_crit"]["err"])
         assert entry["mu_crit"]["mean"] == pytest.approx(mu_crit, abs=5 * entry["mu_crit"]["err"])
         assert entry["slope_phi"]["mean"] < 0 < entry["slope_mu"]["mean"]
+        # 2 points: no degrees of freedom, so no χ²; the points are named
+        assert entry["reduced_chi2"] == {k: None for k in
+                                         ("phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit")}
+        assert len(entry["fit_runs"]) == 2 and all(r.startswith("critical/") for r in entry["fit_runs"])
     sweep = critical["inertia_sweep"]
     assert sweep["friction"] == 0.2 and sweep["dispersity"] == "poly"
     assert sweep["phi_crit"]["mean"] == pytest.approx(0.64 - 0.08 * 2 / 3, abs=0.01)
+    assert all(v is None or v >= 0 for v in sweep["reduced_chi2"].values())

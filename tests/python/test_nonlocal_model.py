@@ -1,28 +1,11 @@
-"""Tests of pipeline/nonlocal_model.py and figures/fig12_model_vs_simulation.py.
-
-The modules are loaded from their files, so the tests depend neither on the
-working directory nor on how the packages' __init__ files evolve.
-"""
-import importlib.util
+"""Tests of pipeline/nonlocal_model.py (fig12 is drawn by test_figures.py)."""
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _load(name, rel):
-    spec = importlib.util.spec_from_file_location(name, ROOT / rel)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-nm = _load("nonlocal_model_under_test", "pipeline/nonlocal_model.py")
-fig12 = _load("fig12_under_test", "figures/fig12_model_vs_simulation.py")
+from pipeline import nonlocal_model as nm
 
 MU_LO, MU_UP, LY = 0.264, 0.314, 32.7
 
@@ -311,27 +294,3 @@ def test_predict_nan_mu_crit_errors_are_treated_as_exact():
     _assert_strict_json(out)
     assert "treated as exact" in out["systems"]["A"]["notes"]
     assert out["calibrations"]["A"]["ell"]["mean"] == pytest.approx(1.5, rel=1e-6)
-
-
-# --------------------------------------------------------------------------- figure
-def test_fig12_writes_files(tmp_path):
-    critical, systems = nm.synthetic_inputs(ell=1.2, noise=0.03)
-    model = nm.predict(critical, systems, n_samples=40)
-    paths = fig12.main({"model": model}, tmp_path / "a")
-    for suffix in (".pdf", ".png"):
-        p = tmp_path / "a" / f"fig12_model_vs_simulation{suffix}"
-        assert p in paths and p.stat().st_size > 1000
-
-
-@pytest.mark.parametrize("values", [{}, {"model": {}}, "values-missing", {"model": {"status": "unavailable"}},
-                                    {"model": {"systems": [1, 2], "calibrations": "x"}}])
-def test_fig12_survives_missing_model(tmp_path, values):
-    fig12.main(values, tmp_path)
-    assert (tmp_path / "fig12_model_vs_simulation.png").stat().st_size > 0
-    assert (tmp_path / "fig12_model_vs_simulation.pdf").stat().st_size > 0
-
-
-def test_fig12_degenerate_model(tmp_path):
-    model = nm.predict(*_bad_inputs(), n_samples=20)
-    fig12.main({"model": model}, tmp_path)
-    assert (tmp_path / "fig12_model_vs_simulation.png").stat().st_size > 0

@@ -1,17 +1,21 @@
 """The write-up builds from generated inputs, and refuses to build wrongly.
 
-* unit tests of paper/make_variables.py (macro names, number formatting,
-  lookups, generic TOML table) -- fast, no LaTeX;
-* a full build from a synthetic values.json and blank figure PDFs;
-* the build fails (non-zero exit) when a figure is missing and when a \\ref
-  is undefined;
-* a build from the smoke pipeline: `python3 -m figures` on the
-  `smoke_results` fixture (tests/python/conftest.py), then the paper.
+* unit tests of paper/texformat.py and paper/make_variables.py (macro
+  names, number formatting, comparison cells, generic TOML table) -- fast,
+  no LaTeX;
+* a full build from the values.json that `pipeline values` writes for the
+  synthetic tables (``synthetic_stage``) and blank figure PDFs named by
+  figures.FIGURES;
+* the build fails (non-zero exit) when a figure or a value is missing and
+  when a \\ref is undefined;
+* a build from the smoke pipeline: `pipeline values` and `figures` on the
+  `smoke_results` fixture, then the paper.
 
 The LaTeX builds need latexmk and pdflatex (Debian texlive packages).
 """
 from __future__ import annotations
 
+import copy
 import json
 import re
 import shutil
@@ -21,105 +25,19 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_module
+from figures import FIGURES
+from paper import build_paper, make_variables as mv, texformat as tf
+from paper.profiles_table import profiles_table
+
 REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "paper"
-PYTHON = "/usr/bin/python3"
-sys.path.insert(0, str(PAPER))
-
-import make_variables as mv  # noqa: E402
-
-FIGURE_NAMES = ("fig01_shear_cell", "fig02_phi_inertia", "fig03_mueff_inertia",
-                "fig04_normal_stress_inertia", "fig05_phi_friction",
-                "fig06_mueff_friction", "fig07_normal_stress_friction",
-                "fig08_schematic", "fig09_profiles_AC", "fig10_profiles_AB",
-                "fig11_phi_profile_A", "fig12_nonlocal_model")
 
 needs_latex = pytest.mark.skipif(shutil.which("latexmk") is None or shutil.which("pdflatex") is None,
                                  reason="latexmk/pdflatex not installed (make setup)")
 
 
-# --------------------------------------------------------------------------
-# synthetic inputs
-# --------------------------------------------------------------------------
-def rec(mean, err):
-    return {"mean": mean, "err": err}
-
-
-def synthetic_values(profile="quick") -> dict:
-    """A values.json in the layout of figures/values.py, numbers invented."""
-    materials = {m: {"phi_crit": rec(p, 0.002), "mu_crit": rec(mc, 0.003),
-                     "friction": float(m), "dispersity": "mono"}
-                 for m, p, mc in (("0.1", 0.60, 0.266), ("0.2", 0.59, 0.31),
-                                  ("0.5", 0.575, 0.35))}
-    systems = {}
-    for s, up, yi, mu in (("A", 0.2, 0.5, 0.276), ("B", 0.2, 0.7, 0.274), ("C", 0.5, 0.5, 0.279)):
-        systems[s] = {"friction_lower": 0.1, "friction_upper": up, "interface": yi,
-                      "inertia": 2e-3, "Ly": 60.0,
-                      "k_lo": rec(0.051, 0.004), "k_up": rec(0.043, 0.006),
-                      "A_lo": rec(1.21, 0.02), "A_up": rec(0.55, 0.03),
-                      "A_lo_over_A_up": rec(2.2, 0.13), "mu_eff": rec(mu, 0.002),
-                      "r2_lo": 0.991, "r2_up": 0.962, "chi2red_lo": 1.1, "chi2red_up": 1.4,
-                      "skip_layers": 1,
-                      "mu_eff_minus_mu_crit_lower": rec(mu - 0.266, 0.004),
-                      "mu_eff_minus_mu_crit_upper": rec(mu - (0.31 if up == 0.2 else 0.35), 0.004)}
-    model_systems = {
-        s: {"prediction": {"mu_eff": rec(0.277, 0.003), "k_lo": rec(0.05, 0.01),
-                           "k_up": rec(0.045, 0.01), "A_lo_over_A_up": rec(2.0, 0.3)},
-            "prediction_calib_A": {"mu_eff": rec(0.276, 0.003), "k_lo": rec(0.05, 0.01),
-                                   "k_up": rec(0.045, 0.01), "A_lo_over_A_up": rec(2.0, 0.3)},
-            "prediction_calib_all": {"mu_eff": rec(0.277, 0.003), "k_lo": rec(0.05, 0.01),
-                                     "k_up": rec(0.045, 0.01), "A_lo_over_A_up": rec(2.0, 0.3)},
-            "lever_rule_mu_eff": rec(0.281, 0.002), "strain_fraction_lower": 0.7,
-            "mu_eff_window": {"lower": 0.266, "upper": 0.288},
-            "notes": ""}
-        for s in "ABC"}
-    return {
-        "profile": profile,
-        "generated_from": {"results": "/tmp/results", "profile": profile,
-                           "program": "synthetic test values"},
-        "skip_layers": 1,
-        "systems": systems,
-        "systems_mu_eff": {"mean": 0.276, "spread": 0.005, "n": 3},
-        "materials": materials,
-        "inertia_sweep": {"phi_crit": rec(0.5931, 0.0008), "mu_crit": rec(0.3112, 0.0021),
-                          "sxx_syy_crit": rec(1.003, 0.004), "szz_syy_crit": rec(0.905, 0.005),
-                          "slope_phi": rec(-1.9, 0.2), "slope_mu": rec(1.15, 0.1)},
-        "inertia_runs": {"n_series": 9, "n_random": 6},
-        "normal_stress": {
-            "inertia_sweep": {"sxx_syy_crit": rec(1.003, 0.004), "szz_syy_crit": rec(0.905, 0.005),
-                              "szz_weakening": rec(0.095, 0.005)},
-            "friction_sweep": {"poly": {
-                "largest_friction": {"friction": 1.0, "szz_weakening": rec(0.137, 0.006)},
-                "smallest_friction": {"friction": 0.0, "szz_weakening": rec(0.031, 0.004)}}}},
-        "friction_sweep_excess": {"poly": {"mean": rec(0.0058, 0.0011),
-                                           "slope_times_inertia": rec(0.0060, 0.0005),
-                                           "inertia": 5.2e-3}},
-        "poly_vs_mono": {"phi": {"max_abs_difference": 0.0021},
-                         "mu_eff": {"max_abs_difference": 0.004}},
-        "friction_sweep_phi_span": {"phi_min": 0.557, "phi_max": 0.641,
-                                    "friction_min": 0.0, "friction_max": 1.0},
-        "phi_profile_A": {"lower": {"phi": rec(0.5952, 0.0004), "phi_crit": rec(0.60, 0.002),
-                                    "phi_minus_phi_crit": rec(-0.0048, 0.002)},
-                          "upper": {"phi": rec(0.5985, 0.0005), "phi_crit": rec(0.59, 0.002),
-                                    "phi_minus_phi_crit": rec(0.0085, 0.002)},
-                          "order_reversed": True},
-        "naive": {"tau": 0.2701, "inertia_lower": 4e-3, "strain_ratio_lower": 2.0},
-        "long_list": list(range(50)),
-        "notes": "synthetic: \u03bc_eff \u2264 0.3,\n\n\u03b3\u0307 \u2014 50% & more \u4e2d",
-        "model": {"model": "ell^2 g'' = (mu_crit(y) - tau) g", "diameter": 2.0,
-                  "monte_carlo": {"samples": 400, "seed": 1},
-                  "calibrations": {"A": {"ell": rec(12.0, 3.0), "ell_over_d": rec(6.0, 1.5),
-                                         "systems_used": ["A"], "notes": ""},
-                                   "all": {"ell": rec(11.0, 2.0), "ell_over_d": rec(5.5, 1.0),
-                                           "systems_used": ["A", "B", "C"], "chi2": 2.5,
-                                           "dof": 2, "notes": "synthetic"}},
-                  "systems": model_systems,
-                  "parameter_free": {s: {"k_ratio_model": rec(1.1, 0.2),
-                                         "k_ratio_measured": rec(1.2, 0.2)} for s in "ABC"}},
-    }
-
-
-def blank_figures(folder: Path, names=FIGURE_NAMES) -> Path:
+def blank_figures(folder: Path, names=FIGURES) -> Path:
     """Tiny valid PDFs with the figure file names (matplotlib, Agg)."""
     import matplotlib
     matplotlib.use("Agg")
@@ -134,37 +52,29 @@ def blank_figures(folder: Path, names=FIGURE_NAMES) -> Path:
     return folder
 
 
-def build(tmp: Path, values: Path, figures: Path, profile="quick", tex=None,
-          results=None) -> subprocess.CompletedProcess:
-    cmd = [PYTHON, str(PAPER / "build_paper.py"), "--values", str(values),
-           "--figures", str(figures), "--profiles", str(REPO / "pipeline" / "profiles"),
-           "--profile", profile, "--build", str(tmp / "build")]
-    if results is not None:
-        cmd += ["--results", str(results)]
-    if tex is not None:
-        cmd += ["--tex", str(tex)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=600)
+def build(tmp: Path, values: Path, figures: Path, profile="synthetic",
+          tex=None) -> subprocess.CompletedProcess:
+    args = ["--values", values, "--figures", figures, "--profiles", REPO / "pipeline" / "profiles",
+            "--profile", profile, "--build", tmp / "build"]
+    return run_module("paper.build_paper", *args, *(["--tex", tex] if tex else []))
 
 
 @pytest.fixture(scope="module")
-def synthetic_inputs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("paper_inputs")
-    values = root / "values.json"
-    values.write_text(json.dumps(synthetic_values()))
-    figs = blank_figures(root / "figs")
-    return values, figs
+def synthetic_inputs(synthetic_stage, tmp_path_factory):
+    root, _, _ = synthetic_stage
+    figs = blank_figures(tmp_path_factory.mktemp("paper_inputs") / "figs")
+    return root / "synthetic" / "values.json", figs
 
 
 # --------------------------------------------------------------------------
 # unit tests (no LaTeX)
 # --------------------------------------------------------------------------
 def test_macro_names_are_letters_only():
-    assert mv.macro_name(("A", "k_lo", "mean")) == "ValAKLoMean"
-    assert mv.macro_name(("materials", "0.1", "mu_crit")) == "ValMaterialsZeroPointOneMuCrit"
-    assert mv.macro_name(("r2_lo",)) == "ValRTwoLo"
-    assert mv.macro_name(("chi2red_up",)) == "ValChiTwoRedUp"
-    assert mv.macro_name(("x", 12)) == "ValXItemOneTwo"
-    assert mv.macro_name(("mu_crit_0.5",), prefix="Cmp") == "CmpMuCritZeroPointFive"
+    assert tf.macro_name(("A", "k_lo", "mean")) == "ValAKLoMean"
+    assert tf.macro_name(("materials", "0.1", "mu_crit")) == "ValMaterialsZeroPointOneMuCrit"
+    assert tf.macro_name(("r2_lo",)) == "ValRTwoLo"
+    assert tf.macro_name(("x", 12)) == "ValXItemOneTwo"
+    assert tf.macro_name(("mu_crit_0.5",), prefix="Cmp") == "CmpMuCritZeroPointFive"
 
 
 @pytest.mark.parametrize("mean, err, expect", [
@@ -179,59 +89,69 @@ def test_macro_names_are_letters_only():
     (0.5, None, "0.5"),
 ])
 def test_value_with_error_formatting(mean, err, expect):
-    assert mv.fmt_pm(mean, err)[2] == expect
+    assert tf.fmt_pm(mean, err)[2] == expect
 
 
 def test_plain_number_formatting():
-    assert mv.fmt_value(0.264) == "0.264"
-    assert mv.fmt_value(5e-4) == r"5\times 10^{-4}"
-    assert mv.fmt_value(1e-5) == "10^{-5}"
-    assert mv.fmt_value(5000) == "5000"
-    assert mv.fmt_value(None) == mv.NA
-    assert mv.fmt_value(float("nan")) == mv.NA
+    assert tf.fmt_value(0.264) == "0.264"
+    assert tf.fmt_value(5e-4) == r"5\times 10^{-4}"
+    assert tf.fmt_value(1e-5) == "10^{-5}"
+    assert tf.fmt_value(5000) == "5000"
+    assert tf.fmt_value(None) == tf.NA
+    assert tf.fmt_value(float("nan")) == tf.NA
+    assert tf.value_tex({"mean": 0.31, "err": None}) == r"\ensuremath{0.310}"
+    assert tf.value_tex({"mean": None, "err": 0.1}) == tf.NA
+    assert tf.value_tex(True) == "yes" and tf.value_tex("cos") == "cos"
 
 
-def test_variables_flatten_and_named_lookups():
-    values = synthetic_values()
-    macros = mv.variables_tex(values)
-    text = macros.text()
-    assert r"\newcommand{\ValSystemsAKLoMean}{\ensuremath{0.051}}" in text
-    assert r"\newcommand{\ValSystemsAKLo}{\ensuremath{0.051 \pm 0.004}}" in text
-    assert r"\ValMaterialsZeroPointOneMuCrit}" in text
-    assert r"\newcommand{\MuCritZeroPointTwo}{\ensuremath{0.310 \pm 0.003}}" in text
-    assert r"\newcommand{\MuEffC}{\ensuremath{0.2790 \pm 0.0020}}" in text
-    assert r"\newcommand{\ModelMuEffA}{\ensuremath{0.277 \pm 0.003}}" in text
-    assert r"\ValLongListCount}{50}" in text
+def test_variables_come_from_plain_key_paths(synthetic_stage):
+    _, values, _ = synthetic_stage
+    cells = {k: mv.comparison_cells(r) for k, r in values["paper_comparison"]["rows"].items()}
+    text = mv.variables_tex(values, cells)
+    mu = values["systems"]["C"]["mu_eff"]
+    assert (r"\newcommand{\MuEffC}{\ensuremath{" + tf.fmt_pm(mu["mean"], mu["err"])[2] + "}}") in text
+    assert r"\newcommand{\ShapeLoA}{cos}" in text
+    crit = values["materials"]["0.2"]["mu_crit"]
+    assert tf.fmt_pm(crit["mean"], crit["err"])[2] in text.split(r"\MuCritZeroPointTwo}")[1].split("\n")[0]
     names = re.findall(r"\\newcommand\{\\([^}]*)\}", text)
     assert all(re.fullmatch("[A-Za-z]+", n) for n in names)
     assert len(names) == len(set(names))
+    used = set(re.findall(r"\\([A-Z][A-Za-z]+)", "".join(
+        p.read_text() for p in (PAPER / "sections").glob("*.tex"))))
+    generated = set(names) | {"ProfileName", "GitDescribe", "BuildDate", "RunCount", "RunWallHours",
+                              "RunMaxOverlap", "RunMeanSweeps", "RunSimulatorVersions",
+                              "ValuesOrigin", "ValuesProfile"}
+    wanted = {n for n in used if n.startswith(("MuEff", "MuCrit", "Cmp", "Model", "Cfg", "Run",
+                                              "Phi", "Naive", "Strain", "Slope"))}
+    own = set(re.findall(r"\\(?:newcommand|DeclareRobustCommand)\{?\\([A-Za-z]+)",
+                         (PAPER / "reproduction.tex").read_text()))
+    assert wanted <= generated | own | {"Phi"}, wanted - generated   # \Phi: LaTeX's Greek
 
 
-def test_missing_values_print_na_and_are_listed():
-    macros = mv.variables_tex({"systems": {"A": {"mu_eff": rec(0.27, 0.01)}}})
-    text = macros.text()
-    assert r"\newcommand{\MuEffB}{\textit{n/a}}" in text
-    assert any(m.startswith(r"\MuEffB") for m in macros.missing)
-    table = mv.comparison({}, mv.load_paper_numbers(PAPER / "paper_numbers.toml"), "smoke",
-                          mv.MacroFile())
-    assert "n/a" in table and r"\toprule" in table
+def test_a_missing_key_is_an_error_not_na(synthetic_stage):
+    _, values, _ = synthetic_stage
+    broken = copy.deepcopy(values)
+    del broken["systems"]["B"]["mu_eff"]
+    with pytest.raises(KeyError, match="systems/B/mu_eff"):
+        mv.variables_tex(broken, {})
 
 
-def test_comparison_rows_and_verdicts():
-    numbers = mv.load_paper_numbers(PAPER / "paper_numbers.toml")
-    assert numbers["mu_crit_0.1"]["value"] == pytest.approx(0.264)
-    assert numbers["mu_eff_A"]["err"] == pytest.approx(0.003)
-    macros = mv.MacroFile()
-    table = mv.comparison(synthetic_values(), numbers, "quick", macros)
-    text = macros.text()
-    assert table.count(r"\\") == len(numbers) + 1        # header + one row each
-    assert re.search(r"\\CmpMuEffAVerdict\}\{consistent", text)
-    assert re.search(r"\\CmpSzzWeakeningLargeMuOurs\}\{\\ensuremath\{13\.7 \\pm 0\.6\\,\\%\}", text)
-    assert re.search(r"\\CmpPhiOrderAVerdict\}\{same sign", text)
+def test_comparison_cells_and_verdicts(synthetic_stage):
+    _, values, _ = synthetic_stage
+    rows = values["paper_comparison"]["rows"]
+    cells = {k: mv.comparison_cells(r) for k, r in rows.items()}
+    z = rows["mu_eff_A"]["z"]
+    assert cells["mu_eff_A"]["sigma"] == f"{z:.1f}"
+    assert cells["mu_eff_A"]["verdict"].startswith("consistent" if z <= 2 else "differs")
+    assert cells["szz_weakening_large_mu"]["ours"].endswith(r"\,\%}")
+    assert cells["phi_order_A"]["verdict"].startswith("same sign")
+    assert cells["mu_crit_0.1"]["paper"] == r"\ensuremath{\approx 0.264}"
+    table = mv.comparison_table(cells, rows, "synthetic")
+    assert table.count(r"\\") == len(rows) + 1        # header + one row each
 
 
 def test_text_is_escaped_for_pdflatex():
-    out = mv.latex_escape("\u03bc_eff \u2264 1\n\n\u03b3\u0307 & 5% \u4e2d")
+    out = tf.latex_escape("\u03bc_eff \u2264 1\n\n\u03b3\u0307 & 5% \u4e2d")
     assert out == (r"\ensuremath{\mu}\_eff \ensuremath{\le} 1  \ensuremath{\gamma} \& 5\% [U+4E2D]")
     assert all(ord(c) < 128 for c in out) and "\n" not in out
 
@@ -241,17 +161,16 @@ def test_profiles_table_is_generic(tmp_path):
         '[profile]\ndescription = "a_b"\n[sets.inertia]\ngrains = 400\n'
         'inertia = [1e-4, 2e-4]\n[[runs]]\nx = 1\n')
     (tmp_path / "smoke.toml").write_text('[sets.inertia]\ngrains = 8\nextra = true\n')
-    tex = mv.profiles_table(tmp_path, "quick")
+    tex = profiles_table(tmp_path, "quick")
     assert tex.index(r"\texttt{smoke}") < tex.index(r"\texttt{quick}")   # smoke, quick, paper
     assert r"[sets.inertia]" in tex and r"a\_b" in tex and r"[runs[0]]" in tex
     assert "--" in tex                       # key missing from one profile
     assert r"\label{tab:profiles}" in tex
-    empty = mv.profiles_table(tmp_path / "nowhere", "quick")
+    empty = profiles_table(tmp_path / "nowhere", "quick")
     assert r"\label{tab:profiles}" in empty
 
 
 def test_check_log_patterns(tmp_path):
-    import build_paper
     log = tmp_path / "x.log"
     log.write_text("LaTeX Warning: Reference `fig:nothing' on page 3 undefined on input line 7.\n")
     assert build_paper.check_log(log)
@@ -275,18 +194,19 @@ def test_build_from_synthetic_inputs(tmp_path, synthetic_inputs):
     for name in ("variables.tex", "profiles_table.tex", "comparison_table.tex",
                  "provenance.tex", "figures_list.tex", "fits_table.tex", "model_table.tex"):
         assert (b / name).is_file(), name
-    assert len(list((b / "figures").glob("fig??_*.pdf"))) == len(FIGURE_NAMES)
+    assert sorted(p.stem for p in (b / "figures").glob("fig??_*.pdf")) == sorted(FIGURES)
     listing = (b / "figures_list.tex").read_text()
-    assert r"\FigureEntry{12}{fig12_nonlocal_model}" in listing
+    for name in FIGURES:
+        assert rf"\FigureEntry{{{name[3:5]}}}{{{name}}}" in listing
     prov = (b / "provenance.tex").read_text()
-    assert r"\newcommand{\ProfileName}{\texttt{quick}}" in prov
+    assert r"\newcommand{\ProfileName}{\texttt{synthetic}}" in prov
     assert r"\GitDescribe" in prov
     log = (b / "reproduction.log").read_text(errors="replace")
     assert "undefined" not in log.replace("undefined on input line", "")  # belt and braces
     if shutil.which("pdftotext"):
         text = subprocess.run(["pdftotext", str(pdf), "-"], capture_output=True,
-                              text=True).stdout
-        assert "quick" in text and "fig12_nonlocal_model.py" in text.replace("-\n", "")
+                              text=True).stdout.replace("-\n", "")
+        assert "synthetic" in text and f"{FIGURES[-1]}.py" in text
 
 
 def test_values_from_another_profile_are_refused(tmp_path, synthetic_inputs):
@@ -297,7 +217,6 @@ def test_values_from_another_profile_are_refused(tmp_path, synthetic_inputs):
     assert mv.generate(args) == 2
 
 
-@needs_latex
 def test_build_fails_when_a_figure_is_missing(tmp_path, synthetic_inputs):
     values, figs = synthetic_inputs
     partial = tmp_path / "figs"
@@ -306,9 +225,20 @@ def test_build_fails_when_a_figure_is_missing(tmp_path, synthetic_inputs):
         if not f.name.startswith("fig07_"):
             shutil.copy(f, partial / f.name)
     proc = build(tmp_path, values, partial)
-    assert proc.returncode != 0
+    assert proc.returncode == 2
     assert "fig07" in proc.stderr
     assert not (tmp_path / "build" / "reproduction.pdf").exists()
+
+
+def test_build_fails_when_a_value_is_missing(tmp_path, synthetic_inputs):
+    values, figs = synthetic_inputs
+    broken = json.loads(values.read_text())
+    del broken["model"]["calibrations"]["all"]["ell_over_d"]
+    path = tmp_path / "values.json"
+    path.write_text(json.dumps(broken))
+    proc = build(tmp_path, path, figs)
+    assert proc.returncode == 2
+    assert "model/calibrations/all/ell_over_d" in proc.stderr
 
 
 @needs_latex
@@ -326,15 +256,15 @@ def test_build_fails_on_an_undefined_reference(tmp_path, synthetic_inputs):
 
 @needs_latex
 def test_build_from_smoke_pipeline(tmp_path, smoke_results):
-    """End to end: smoke results -> `python3 -m figures` -> the write-up."""
-    figs = tmp_path / "figs"
-    proc = subprocess.run([PYTHON, "-m", "figures", "--results", str(smoke_results),
-                           "--profile", "smoke", "--out", str(figs)],
-                          capture_output=True, text=True, cwd=REPO, timeout=900)
+    """End to end: smoke results -> values -> figures -> the write-up."""
+    proc = run_module("pipeline", "values", "--profile", "smoke", "--results", smoke_results)
     assert proc.returncode == 0, proc.stderr
-    assert (figs / "values.json").is_file()
-    proc = build(tmp_path, figs / "values.json", figs, profile="smoke", results=smoke_results)
+    figs = tmp_path / "figs"
+    proc = run_module("figures", "--results", smoke_results, "--profile", "smoke", "--out", figs)
+    assert proc.returncode == 0, proc.stderr
+    proc = build(tmp_path, smoke_results / "smoke" / "values.json", figs, profile="smoke")
     assert proc.returncode == 0, proc.stderr + proc.stdout
     assert (tmp_path / "build" / "reproduction.pdf").is_file()
     prov = (tmp_path / "build" / "provenance.tex").read_text()
     assert r"\newcommand{\ProfileName}{\texttt{smoke}}" in prov
+    assert r"\newcommand{\RunCount}{18}" in prov

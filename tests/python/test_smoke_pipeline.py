@@ -50,6 +50,10 @@ def test_system_profiles_and_snapshot(tables):
         rows = read_table(tables, f"profile_{system}.csv")
         assert len(rows) == PROFILE.sets["systems"]["layers"]
         assert {"y", "y_frac", "vx", "shear_rate_ratio", "phi", "tau", "syy", "friction"} <= set(rows[0])
+        # per-layer standard errors from block averages over time
+        for name in ("vx", "shear_rate_ratio", "phi", "tau", "syy"):
+            errs = [float(row[f"{name}_err"]) for row in rows]
+            assert all(math.isfinite(e) and e > 0 for e in errs), (system, name)
         assert {float(row["friction"]) for row in rows} == {
             PROFILE.sets["systems"]["variants"][system]["friction"],
             PROFILE.sets["systems"]["variants"][system]["friction_upper"]}
@@ -69,8 +73,17 @@ def test_critical_json(tables):
             assert math.isfinite(entry[name]["mean"]) and entry[name]["err"] >= 0, name
         assert 0.4 < entry["phi_crit"]["mean"] < 0.75
         assert entry["n_fit_points"] >= 2 and entry["fit_I_max"] > 0
+        assert len(entry["fit_runs"]) == entry["n_fit_points"]
+        assert set(entry["reduced_chi2"]) == {"phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit"}
     assert critical["materials"]["0.5"]["dispersity"] == "mono"
     assert critical["inertia_sweep"]["friction"] == 0.2
+
+
+def test_provenance_lists_the_runs_and_their_numerics(tables):
+    prov = json.loads((tables / "provenance.json").read_text())
+    assert len(prov["runs"]) == len(RUNS) and prov["missing_runs"] == 0
+    assert PROFILE.sets["systems"]["layers"] in prov["config_values"]["output.layers"]
+    assert all(isinstance(v, list) and v for v in prov["config_values"].values())
 
 
 def test_second_invocation_is_cached(smoke_results):

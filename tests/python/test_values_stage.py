@@ -1,0 +1,177 @@
+"""`python3 -m pipeline values` on synthetic tables with known truth
+(synthetic_tables.py): every number it derives, asserted against the truth
+within its own error; the schema, and failures that stop the stage."""
+import copy
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+
+from conftest import run_module
+from pipeline import nonlocal_model, values as values_stage
+from pipeline.tables import load_tables
+from synthetic_tables import (FRICTION_SWEEP, FRICTION_SWEEP_INERTIA, SYSTEMS_TRUTH,
+                              mu_crit_of, phi_crit_of, true_state, write_synthetic_results)
+
+# how many of its own errors a value may be from the truth
+Z_MAX = 3.0
+
+
+def within_errors(rec, truth, z=Z_MAX):
+    assert rec["err"] is not None and rec["err"] > 0, rec
+    assert abs(rec["mean"] - truth) < z * rec["err"], (rec, truth)
+
+
+@pytest.mark.parametrize("system", sorted(SYSTEMS_TRUTH))
+def test_profile_fits_recover_k_and_amplitude_ratio(synthetic_stage, system):
+    _, values, _ = synthetic_stage
+    _, _, _, k_lo, k_up, ratio = SYSTEMS_TRUTH[system]
+    v = values["systems"][system]
+    within_errors(v["k_lo"], k_lo)
+    within_errors(v["k_up"], k_up)
+    within_errors(v["A_lo_over_A_up"], ratio)
+    assert (v["shape_lo"], v["shape_up"]) == ("cos", "cosh")
+    assert v["C_lo"]["mean"] < 0 < v["C_up"]["mean"]
+    assert sum(v["layers_used"]) == v["n_fit_lo"] + v["n_fit_up"]
+
+
+@pytest.mark.parametrize("friction", ["0.1", "0.2", "0.5"])
+def test_critical_values_of_the_materials(synthetic_stage, friction):
+    _, values, _ = synthetic_stage
+    entry = values["materials"][friction]
+    within_errors(entry["mu_crit"], mu_crit_of(float(friction)))
+    within_errors(entry["phi_crit"], phi_crit_of(float(friction)))
+
+
+def test_normal_stress_weakening_at_both_ends_of_the_friction_sweep(synthetic_stage):
+    _, values, _ = synthetic_stage
+    for d, I in FRICTION_SWEEP_INERTIA.items():
+        ends = values["normal_stress"]["friction_sweep"][d]
+        for where, mu in (("largest_friction", max(FRICTION_SWEEP)),
+                          ("smallest_friction", min(FRICTION_SWEEP))):
+            assert ends[where]["friction"] == mu
+            within_errors(ends[where]["szz_weakening"], 1.0 - true_state(mu, I)["szz_syy"])
+    within_errors(values["normal_stress"]["inertia_sweep"]["szz_weakening"],
+                  1.0 - true_state(0.2, 0.0)["szz_syy"])
+
+
+def test_excess_friction_of_the_sweep(synthetic_stage):
+    _, values, _ = synthetic_stage
+    for d, I in FRICTION_SWEEP_INERTIA.items():
+        ex = values["friction_sweep_excess"][d]
+        truths = []
+        for key, row in ex["by_friction"].items():
+            truth = true_state(float(key), I)["mu_eff"] - mu_crit_of(float(key))
+            within_errors(row["excess"], truth)
+            truths.append(truth)
+        assert set(ex["by_friction"]) == {"0.1", "0.2", "0.5"}
+        within_errors(ex["mean"], float(np.mean(truths)))
+
+
+def test_solid_fraction_order_and_naive_picture(synthetic_stage):
+    _, values, _ = synthetic_stage
+    phi = values["phi_profile_A"]
+    # synthetic A: lower 0.006 below its Φ_crit, upper 0.008 above (bulk layers)
+    within_errors(phi["lower"]["phi_minus_phi_crit"], -0.006, z=5)
+    within_errors(phi["upper"]["phi_minus_phi_crit"], 0.008, z=5)
+    assert phi["order_reversed"] is True
+    naive = values["naive"]
+    assert naive["inertia_lower"] == pytest.approx(5e-4 / 0.5)
+    assert naive["upper_flows"] is False
+
+
+def test_paper_comparison_rows(synthetic_stage):
+    _, values, _ = synthetic_stage
+    cmp = values["paper_comparison"]
+    row = cmp["rows"]["mu_crit_0.1"]
+    ours = values["materials"]["0.1"]["mu_crit"]
+    assert row["ours"] == ours
+    assert row["delta"]["mean"] == pytest.approx(ours["mean"] - 0.264)
+    assert row["delta"]["err"] == pytest.approx(np.hypot(ours["err"], 5e-4))
+    weak = cmp["rows"]["szz_weakening_large_mu"]        # paper: percent
+    frac = values["normal_stress"]["friction_sweep"]["poly"]["largest_friction"]["szz_weakening"]
+    assert weak["ours"]["mean"] == pytest.approx(100 * frac["mean"])
+    assert cmp["rows"]["phi_order_A"]["sign_agrees"] is True
+    tested = [r for r in cmp["rows"].values() if r["kind"] == "number"]
+    assert cmp["n_tested"] == len(tested)
+    assert cmp["n_consistent"] == sum(r["consistent"] for r in tested)
+
+
+def test_run_statistics_come_from_the_tables(synthetic_stage):
+    root, values, _ = synthetic_stage
+    tables = load_tables(root, "synthetic")
+    n = sum(len(getattr(tables, t)) for t in values_stage.RUN_TABLES)
+    assert values["runs"]["count"] == n
+    assert values["runs"]["wall_hours"] == pytest.approx(n * 12.5 / 3600)
+    assert values["runs"]["simulator_version"] == "synthetic"
+
+
+def test_schema_documents_every_field(synthetic_stage):
+    _, values, _ = synthetic_stage
+    values_stage.validate(values)
+    extra = copy.deepcopy(values)
+    extra["systems"]["A"]["undocumented"] = 1.0
+    with pytest.raises(jsonschema.ValidationError):
+        values_stage.validate(extra)
+    missing = copy.deepcopy(values)
+    del missing["materials"]["0.2"]["mu_crit"]
+    with pytest.raises(jsonschema.ValidationError):
+        values_stage.validate(missing)
+
+    def descriptions(node):
+        if isinstance(node, dict):
+            for key, sub in node.get("properties", {}).items():
+                assert "description" in sub, key
+            for sub in node.values():
+                descriptions(sub)
+    descriptions(values_stage.schema())
+
+
+def test_a_failing_model_fails_the_stage(tmp_path, monkeypatch):
+    """A bug inside the model is an error of the stage, not 'model unavailable'."""
+    root = write_synthetic_results(tmp_path)
+
+    def broken(*args, **kwargs):
+        raise AttributeError("bug inside predict")
+    monkeypatch.setattr(nonlocal_model, "predict", broken)
+    with pytest.raises(AttributeError, match="bug inside predict"):
+        values_stage.build_values(load_tables(root, "synthetic"))
+
+
+def _damage_profile(root, column, value):
+    path = root / "synthetic" / "tables" / "profile_B.csv"
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[5].split(",")
+    cells[header.index(column)] = value
+    lines[5] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("value", ["0", "", "-0.01"])
+def test_a_layer_without_error_fails_the_command(tmp_path, value):
+    root = write_synthetic_results(tmp_path)
+    _damage_profile(root, "shear_rate_ratio_err", value)
+    result = run_module("pipeline", "values", "--profile", "synthetic", "--results", root)
+    assert result.returncode == 1
+    assert "FitError" in result.stderr and "positive standard error" in result.stderr
+    assert not (root / "synthetic" / "values.json").exists()
+
+
+def test_missing_error_column_is_exit_2(tmp_path):
+    root = write_synthetic_results(tmp_path)
+    path = root / "synthetic" / "tables" / "profile_A.csv"
+    rows = [line.split(",") for line in path.read_text().splitlines()]
+    drop = rows[0].index("shear_rate_ratio_err")
+    path.write_text("\n".join(",".join(r[:drop] + r[drop + 1:]) for r in rows) + "\n")
+    result = run_module("pipeline", "values", "--profile", "synthetic", "--results", root)
+    assert result.returncode == 2
+    assert "profile_A.csv" in result.stderr and "shear_rate_ratio_err" in result.stderr
+
+
+def test_values_json_is_plain_json(synthetic_stage):
+    root, _, _ = synthetic_stage
+    text = (root / "synthetic" / "values.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    json.loads(text)
