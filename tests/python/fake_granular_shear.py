@@ -240,14 +240,16 @@ def write_outputs(config, partial, phi, mu, inertia, rng):
 
     layers = output["layers"]
     contact = config["contact"]
-    rows = ["y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction"]
+    rows = ["y,y_frac,vx,shear_rate_ratio,phi,tau,syy,friction,"
+            "vx_err,shear_rate_ratio_err,phi_err,tau_err,syy_err"]
     for i in range(layers):
         y_frac = (i + 0.5) / layers
         upper = "interface" in contact and y_frac >= contact["interface"]
         friction = contact.get("friction_upper") if upper else contact["friction"]
         ratio = 1.0 + (0.3 * math.cos(2 * math.pi * y_frac) if "interface" in contact else 0.0)
         rows.append(",".join(f"{v:.6g}" for v in (
-            y_frac * box[1], y_frac, y_frac - 0.5, ratio, phi, mu, 1.0, friction)))
+            y_frac * box[1], y_frac, y_frac - 0.5, ratio, phi, mu, 1.0, friction,
+            1e-3, 0.02, 1e-3, 0.01, 0.01)))
     (partial / "profile.csv").write_text("\n".join(rows) + "\n")
 
     lines = ["x,y,z,radius,vx"]
