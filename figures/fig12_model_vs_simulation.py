@@ -15,7 +15,7 @@ import math
 
 from matplotlib.lines import Line2D
 
-from .common import COLOR, Context, new_figure, save
+from .common import COLOR, Context, finite, mean_and_err, new_figure, save
 
 NAME = "fig12_model_vs_simulation"
 QUANTITIES = [  # key, panel title
@@ -27,13 +27,9 @@ QUANTITIES = [  # key, panel title
 
 
 def _val(entry):
-    """(mean, err) from {'mean','err'} with None -> nan; err defaults to 0."""
-    if not isinstance(entry, dict):
-        return math.nan, math.nan
-    m, e = entry.get("mean"), entry.get("err")
-    m = float(m) if isinstance(m, (int, float)) else math.nan
-    e = float(e) if isinstance(e, (int, float)) and math.isfinite(e) else 0.0
-    return m, e
+    """(mean, err) of a record; an unknown error draws no bar (0)."""
+    m, e = mean_and_err(entry)
+    return m, e if finite(e) else 0.0
 
 
 def _systems(model):

@@ -38,7 +38,7 @@ import numpy as np
 from scipy import linalg, optimize, sparse
 from scipy.sparse import linalg as sparse_linalg
 
-from .measured import jsonable, measured, record
+from .measured import jsonable, mean_and_err, measured, record
 
 DIAMETER = 2.0              # monodisperse grains of radius 1
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
@@ -542,13 +542,6 @@ def _num(x):
     return v
 
 
-def _mean_err(entry):
-    """(mean, err) from {'mean','err'}, a bare number, or junk (NaN, NaN)."""
-    if isinstance(entry, dict):
-        return _num(entry.get("mean")), _num(entry.get("err"))
-    return _num(entry), float("nan")
-
-
 def _stat(nominal, samples, min_valid=10):
     """{'mean': nominal, 'err': half width of the central 68 % of the valid samples}.
 
@@ -617,7 +610,7 @@ def _parse_system(name, spec, materials):
     mats = {}
     for side, f in (("lo", f_lo), ("up", f_up)):
         entry = _find_material(materials, f)
-        m, e = _mean_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
+        m, e = mean_and_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
         if not math.isfinite(f):
             sysd["problems"].append(f"friction_{'lower' if side == 'lo' else 'upper'} missing")
         elif entry is None:
@@ -628,14 +621,14 @@ def _parse_system(name, spec, materials):
             sysd["notes"].append(f"mu_crit error of friction {f:g} unknown: treated as exact")
             e = 0.0
         mats[side] = (f, m, e)
-    mu_eff = _mean_err(spec.get("mu_eff"))
+    mu_eff = mean_and_err(spec.get("mu_eff"))
     if not math.isfinite(mu_eff[0]):
         sysd["notes"].append("measured mu_eff missing")
     fit = spec.get("fit") if isinstance(spec.get("fit"), dict) else {}
-    k_lo, k_up = _mean_err(fit.get("k_lo")), _mean_err(fit.get("k_up"))
-    ratio = _mean_err(fit.get("A_lo_over_A_up"))
+    k_lo, k_up = mean_and_err(fit.get("k_lo")), mean_and_err(fit.get("k_up"))
+    ratio = mean_and_err(fit.get("A_lo_over_A_up"))
     if not math.isfinite(ratio[0]):
-        ratio = _mean_err(_ratio_stat(_mean_err(fit.get("A_lo")), _mean_err(fit.get("A_up"))))
+        ratio = mean_and_err(_ratio_stat(mean_and_err(fit.get("A_lo")), mean_and_err(fit.get("A_up"))))
     sysd.update(f_lo=mats["lo"][0], f_up=mats["up"][0],
                 mu_lo=mats["lo"][1:], mu_up=mats["up"][1:],
                 Ly=Ly, y_int=frac * Ly if math.isfinite(frac) else float("nan"),
