@@ -719,14 +719,13 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
     alone (exact inversion) and on all systems with a measured mu_eff (least
     squares weighted by the mu_eff errors).  Errors come from ``n_samples``
     Gaussian draws of every mu_crit (one draw per material, shared by the systems
-    that use it) and every measured mu_eff.  Never raises on bad data: unusable
-    entries are None and a "notes" string says why.  The result is plain JSON.
+    that use it) and every measured mu_eff.  Data the model cannot use (a
+    missing material, mu_eff outside the model's window) give None entries and
+    a "notes" string says why; anything else that fails raises.  The result is
+    plain JSON.
     """
     notes_top = []
-    try:
-        materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
-    except AttributeError:
-        materials = {}
+    materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
     if not materials:
         notes_top.append("critical.json has no materials")
     if not isinstance(systems, dict):
@@ -750,7 +749,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
         s = parsed[calibrate_on]
         try:
             ell_one = calibrate_ell(s["mu_eff"][0], s["mu_lo"][0], s["mu_up"][0], s["y_int"], s["Ly"])
-        except (CalibrationError, ValueError) as exc:
+        except CalibrationError as exc:      # a data condition, not a bug
             cal_notes.append(f"nominal calibration failed: {exc}")
         smp = samples[calibrate_on]
         ell_one_s = _calibrate_vec(smp["mu_eff"], smp["mu_lo"], smp["mu_up"], s["y_int"], s["Ly"])
@@ -842,10 +841,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
             # predictions
             for key, ell_nom, ell_s in ((f"prediction_{tag}", ell_one, ell_one_s),
                                         ("prediction_calib_all", ell_all, ell_all_s)):
-                try:
-                    entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
-                except (ValueError, ArithmeticError) as exc:   # never let odd data escape
-                    notes.append(f"{key} failed: {exc}")
+                entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
             # parameter-free wavenumber ratio
             with np.errstate(all="ignore"):
                 kr = np.sqrt(np.abs((smp["mu_eff"] - smp["mu_lo"]) / (smp["mu_up"] - smp["mu_eff"])))
