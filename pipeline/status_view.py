@@ -5,6 +5,7 @@ what is known of its last attempt: queued or running while its Slurm task
 is (slurm-jobs.json + squeue/sacct), failed when that attempt ended with an
 error (the footer of its log, or a Slurm failure state), with the log's path.
 """
+import os
 import pathlib
 import sys
 
@@ -103,6 +104,12 @@ def estimate_lines(to_run, finished, threads):
              f"at {rate:.2g} s/grain-step ({source})"]
     if not to_run:
         return lines
+    cores = os.cpu_count() or 1
+    longest = max(job.cost for job in to_run) * rate
+    wall = max(work * rate / cores, longest)
+    lines.append(f"on this machine: ≈ {wall / 3600:.3g} wall hours with {cores} cores "
+                 f"(local executor; the work shared over the cores, or the longest run, "
+                 f"{longest / 3600:.2g} h, if that is longer)")
     groups = requests_by_array(to_run, SlurmOptions(threads=threads), rate)
     requested = sum(cost.requested_seconds_all_slices(job.cost, rate) for job in to_run)
     sliced = sum(cost.requested_seconds_all_slices(job.cost, rate) > cost.MAX_TIME_REQUEST

@@ -52,6 +52,20 @@ ContactSolver rows_of(const Simulation& sim, double gap_cutoff) {
     return solver;
 }
 
+// One step's contact problem of a packing, ready to solve.
+struct StepProblem {
+    ContactSolver solver;
+    Grains g;
+    ShearedCell cell;
+    BarostatState baro;
+};
+
+StepProblem step_problem(const Simulation& sim) {
+    StepProblem p{rows_of(sim, 0.05), sim.grains(), sim.cell(), BarostatState{}};
+    p.baro.mass = sim.config().numerics.barostat_mass * p.g.total_mass();
+    return p;
+}
+
 Vec3 contact_velocity(const ContactRow& c, const Grains& g, const ShearedCell& cell) {
     Vec3 u = g.velocity[c.i] - g.velocity[c.j];
     u.x() -= c.image_vx;
@@ -135,12 +149,8 @@ TEST(FixedPoint, FrictionlessSolveMatchesTheSequentialSweep) {
     // strip order with the half-sweep box update must reach the very state the
     // fully sequential sweep reaches.
     const Simulation& sim = sheared_packing(0.0);
-    ContactSolver solver = rows_of(sim, 0.05);
+    auto [solver, g, cell, baro] = step_problem(sim);
     ASSERT_GT(solver.rows().size(), 300u);
-    Grains g = sim.grains();
-    ShearedCell cell = sim.cell();
-    BarostatState baro;
-    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
     // The reference starts from the state after the solver's box kick.
     Grains g_ref = g;
     ShearedCell cell_ref = cell;
@@ -166,11 +176,7 @@ TEST(FixedPoint, FrictionlessSolveMatchesTheSequentialSweep) {
 
 TEST(FixedPoint, FrictionalSolveIsAFixedPointOfEveryLocalSolve) {
     const Simulation& sim = sheared_packing(0.3);
-    ContactSolver solver = rows_of(sim, 0.05);
-    Grains g = sim.grains();
-    ShearedCell cell = sim.cell();
-    BarostatState baro;
-    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
+    auto [solver, g, cell, baro] = step_problem(sim);
     ASSERT_GT(solver.fixed_point_residual(cell, g), 1e-3);  // not solved yet
     const SolveStats st = solver.solve(cell, g, baro, sim.dt(), impulse_rule(1e-12, 200000));
     ASSERT_TRUE(st.converged);
@@ -179,11 +185,7 @@ TEST(FixedPoint, FrictionalSolveIsAFixedPointOfEveryLocalSolve) {
 
 TEST(StoppingRule, StressRuleLeavesNoOverlapAboveTheTolerance) {
     const Simulation& sim = sheared_packing(0.3);
-    ContactSolver solver = rows_of(sim, 0.05);
-    Grains g = sim.grains();
-    ShearedCell cell = sim.cell();
-    BarostatState baro;
-    baro.mass = sim.config().numerics.barostat_mass * g.total_mass();
+    auto [solver, g, cell, baro] = step_problem(sim);
     StoppingCriterion stop;
     stop.rule = StoppingRule::Stress;
     stop.stress_tolerance = 1e-3;
