@@ -47,6 +47,7 @@ add_library(granular
   sim/src/run_output.cpp
   sim/src/simulation.cpp
   sim/src/sweep_schedule.cpp
+  sim/src/thread_policy.cpp
   sim/src/trajectory_writer.cpp
   sim/src/verlet_list.cpp
   sim/src/vtk_files.cpp)
@@ -59,9 +60,10 @@ target_compile_definitions(granular PRIVATE
   GRANULAR_GIT_DESCRIBE="${GRANULAR_GIT_DESCRIBE}"
   GRANULAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 # The sweep is the hot loop; -O3 without fast-math keeps results IEEE-exact.
-# No -ffast-math and no FMA contraction: the same source gives the same
-# numbers with and without GRANULAR_NATIVE, up to the libm.
-target_compile_options(granular PRIVATE $<$<CONFIG:Release>:-O3> -ffp-contract=off)
+# No -ffast-math. FMA contraction is allowed: with GRANULAR_NATIVE on a CPU
+# with FMA it makes the sweep ~20 % faster (BENCHMARKS.md), and the last bits
+# of a native and a portable build then differ; each build is deterministic.
+target_compile_options(granular PRIVATE $<$<CONFIG:Release>:-O3> -ffp-contract=fast)
 if(GRANULAR_NATIVE)
   target_compile_options(granular PRIVATE -march=native)
 endif()

@@ -58,12 +58,14 @@ def study():
         return [(f"{tag}_new", inertia, [], f"{tag}_old"),
                 (f"{tag}_old", inertia, OLD_NUMERICS, None)]
 
+    # dt_scale 0.2 and 0.4 at I = 5e-3 are left out: at 0.2 the stopping
+    # rule hit max_sweeps (500) in every step of the first strain unit
+    # (BENCHMARKS.md), so those runs would measure an unconverged solver.
     runs = pair(5e-3)
-    runs += [dt_run(5e-3, 0.1), dt_run(5e-3, 0.2)]
+    runs += [dt_run(5e-3, 0.1)]
     runs += pair(5e-2)
-    runs += [dt_run(5e-3, 0.4), dt_run(5e-3, 0.025)]
     runs += [("I0.0005_new", 5e-4, [], "I0.0005_old")]
-    runs += [dt_run(5e-4, dt) for dt in (0.1, 0.2, 0.4)]
+    runs += [dt_run(5e-4, 0.1), dt_run(5e-3, 0.025)]
     runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None), dt_run(5e-4, 0.025)]
     runs.append(("I0.005_strict", 5e-3, STRICT_NUMERICS, None))
     return runs

@@ -15,6 +15,7 @@
 // count, all measured in this one run (the machine is shared: compare ratios).
 #include "granular/config.hpp"
 #include "granular/simulation.hpp"
+#include "granular/thread_policy.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -78,6 +79,7 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
 }  // namespace
 
 int main(int argc, char** argv) {
+    granular::reexec_with_spinning_threads(argv);  // the 2-thread variants
     std::vector<int> sizes;
     for (int a = 1; a < argc; ++a) sizes.push_back(std::atoi(argv[a]));
     if (sizes.empty()) sizes = {1000, 5000};

@@ -2,6 +2,7 @@
 #include "granular/config.hpp"
 #include "granular/run_driver.hpp"
 #include "granular/run_output.hpp"
+#include "granular/thread_policy.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
         std::cout << granular::resolved_toml(config);
         return 0;
     }
+    if (config.numerics.threads > 1) granular::reexec_with_spinning_threads(argv);
     if (out_dir.empty()) {
         std::cerr << "granular-shear: --out is required (see --help)\n";
         return 2;

@@ -110,6 +110,23 @@ double Simulation::margin() const {
     return std::max(0.01 * config_.grains.radius_min, 2.0 * dt_ * v_rel);
 }
 
+void Simulation::number_grains_by_height() {
+    // Grains numbered in the order of z, once, when the shear starts: the
+    // strips of the contact solve are slabs in z, so each thread then writes
+    // velocities that lie together in memory, and two threads rarely write
+    // the same cache line. (Grains drift little in z over a run.) The
+    // numbering is part of the state, the same for any thread count.
+    std::vector<int> order(grains_.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<int>(k);
+    std::stable_sort(order.begin(), order.end(), [this](int a, int b) {
+        return grains_.position[a].z() < grains_.position[b].z();
+    });
+    grains_.reorder(order);
+    memory_order_ = order;
+    warm_.clear();
+    verlet_.invalidate();
+}
+
 StoppingCriterion Simulation::stopping_criterion() const {
     if (stopping_override_) return *stopping_override_;
     const NumericsConfig& n = config_.numerics;
@@ -228,6 +245,7 @@ bool Simulation::advance() {
         prep_time_ += dt_;
         if (prep_time_ >= config_.numerics.preparation_time * config_.time_unit()) {
             phase_ = Phase::Shear;
+            number_grains_by_height();
             // Start shearing from the homogeneous profile (an initial condition
             // only: from here on the boundary alone drives the flow).
             const double v_shear = 2.0 * shear_rate_ * cell_.Ly;
@@ -311,6 +329,7 @@ void Simulation::save(std::ostream& o) const {
     put_vec(o, grains_.velocity);
     put_vec(o, grains_.spin);
     put_vec(o, grains_.radius);
+    put_vec(o, memory_order_);
     put_vec(o, warm_);
     put(o, phase_);
     put(o, steps_);
@@ -331,12 +350,27 @@ void Simulation::save(std::ostream& o) const {
 
 void Simulation::load(std::istream& in) {
     get(in, cell_);
-    get_vec(in, grains_.position);
-    get_vec(in, grains_.velocity);
-    get_vec(in, grains_.spin);
+    std::vector<Vec3> position, velocity, spin;
+    get_vec(in, position);
+    get_vec(in, velocity);
+    get_vec(in, spin);
     std::vector<double> radius;
     get_vec(in, radius);
+    get_vec(in, memory_order_);
+    // The grains as the config makes them, numbered as in the checkpoint.
+    if (!memory_order_.empty()) {
+        const int n = static_cast<int>(grains_.size());
+        if (static_cast<int>(memory_order_.size()) != n ||
+            std::any_of(memory_order_.begin(), memory_order_.end(),
+                        [n](int k) { return k < 0 || k >= n; }))
+            throw std::runtime_error("checkpoint does not match the config");
+        grains_.reorder(memory_order_);
+    }
     if (radius != grains_.radius) throw std::runtime_error("checkpoint does not match the config");
+    grains_.position = std::move(position);
+    grains_.velocity = std::move(velocity);
+    grains_.spin = std::move(spin);
+    verlet_.invalidate();
     get_vec(in, warm_);
     get(in, phase_);
     get(in, steps_);

@@ -35,6 +35,20 @@ struct Grains {
     }
 
     double mass(std::size_t i) const { return 1.0 / inv_mass[i]; }
+
+    // Renumber: grain k becomes the old grain order[k].
+    void reorder(const std::vector<int>& order) {
+        auto permute = [&order](auto& v) {
+            auto old = v;
+            for (std::size_t k = 0; k < order.size(); ++k) v[k] = old[order[k]];
+        };
+        permute(position);
+        permute(velocity);
+        permute(spin);
+        permute(radius);
+        permute(inv_mass);
+        permute(inv_inertia);
+    }
     double solid_volume() const;
     double total_mass() const;
 };

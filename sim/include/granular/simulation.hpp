@@ -98,6 +98,7 @@ public:
 private:
     void finish_sample();
     double margin() const;
+    void number_grains_by_height();
 
     Config config_;
     Grains grains_;
@@ -108,6 +109,7 @@ private:
     FrictionField friction_;
     BarostatState barostat_;
     std::vector<WarmStartEntry> warm_;
+    std::vector<int> memory_order_;  // grain k is grain memory_order_[k] of the initial state
     double dt_ = 0.0;
     double last_gap_cutoff_ = 0.0;
     double shear_rate_ = 0.0;
