@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
     }
 
     if (print_config) {
-        std::cout << granular::resolved_toml(config);
+        std::cout << granular::resolved_toml(config) << granular::work_estimate_line(config);
         return 0;
     }
     if (out_dir.empty()) {

@@ -1,9 +1,12 @@
 #include "granular/config.hpp"
 
+#include "granular/config_bounds.hpp"
+
 #include <toml++/toml.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <set>
@@ -116,6 +119,21 @@ void require(bool ok, const Reader& r, const std::string& what) {
     if (!ok) r.fail(what);
 }
 
+// A bound or a value in a message: shortest form ("1e+06", "0.25").
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+std::string num(long long v) { return std::to_string(v); }
+std::string num(int v) { return std::to_string(v); }
+
+void require_scale(double v, const Reader& r, const std::string& name) {
+    require(v >= bounds::kMinScale && v <= bounds::kMaxScale, r,
+            name + " must be in [" + num(bounds::kMinScale) + ", " + num(bounds::kMaxScale) +
+                "] (products of such scales overflow or lose all precision)");
+}
+
 }  // namespace
 
 double Config::time_unit() const {
@@ -133,7 +151,15 @@ double Config::time_step() const {
     if (numerics.dt) return *numerics.dt;
     // Resolve rearrangements (time scale t0) and keep the strain per step small.
     const double dt = numerics.dt_scale * time_unit();
-    return std::min(dt, 1e-3 / shear_rate());
+    return std::min(dt, bounds::kAutoStrainPerStep / shear_rate());
+}
+
+Config::StepEstimate Config::estimated_steps() const {
+    const double dt = time_step();
+    StepEstimate e;
+    e.preparation = std::ceil(numerics.preparation_time * time_unit() / dt);
+    e.shear = std::ceil(drive.strain / (shear_rate() * dt));
+    return e;
 }
 
 double Config::transient_strain() const {
@@ -155,35 +181,42 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
     const Reader r(root, origin);
     reject_unknown_keys(root, r);
 
+    namespace b = bounds;
     Config c;
     auto count = r.integer("grains", "count");
     require(count.has_value(), r, "grains.count is required");
-    require(*count >= 2 && *count <= 50'000'000, r, "grains.count must be in [2, 5e7]");
+    require(*count >= b::kMinGrains && *count <= b::kMaxGrains, r,
+            "grains.count must be in [" + num(b::kMinGrains) + ", " + num(b::kMaxGrains) + "]");
     c.grains.count = static_cast<int>(*count);
 
     auto rmin = r.number("grains", "radius_min");
     require(rmin.has_value(), r, "grains.radius_min is required");
     require(*rmin > 0.0, r, "grains.radius_min must be > 0");
+    require_scale(*rmin, r, "grains.radius_min");
     c.grains.radius_min = *rmin;
     c.grains.radius_max = r.number("grains", "radius_max").value_or(*rmin);
     require(c.grains.radius_max >= c.grains.radius_min, r,
             "grains.radius_max must be >= grains.radius_min");
+    require(c.grains.radius_max <= b::kMaxRadiusRatio * c.grains.radius_min, r,
+            "grains.radius_max must be <= " + num(b::kMaxRadiusRatio) + " x grains.radius_min");
     c.grains.density = r.number("grains", "density").value_or(1.0);
     require(c.grains.density > 0.0, r, "grains.density must be > 0");
+    require_scale(c.grains.density, r, "grains.density");
     c.grains.seed = r.integer("grains", "seed").value_or(1);
     require(c.grains.seed >= 0, r, "grains.seed must be >= 0");
 
+    const std::string friction_range = " must be in [0, " + num(b::kMaxFriction) + "]";
     auto mu = r.number("contact", "friction");
     require(mu.has_value(), r, "contact.friction is required");
-    require(*mu >= 0.0 && *mu <= 10.0, r, "contact.friction must be in [0, 10]");
+    require(*mu >= 0.0 && *mu <= b::kMaxFriction, r, "contact.friction" + friction_range);
     c.contact.friction = *mu;
     c.contact.friction_upper = r.number("contact", "friction_upper");
     c.contact.interface = r.number("contact", "interface");
     require(c.contact.friction_upper.has_value() == c.contact.interface.has_value(), r,
             "contact.friction_upper and contact.interface must be given together");
     if (c.contact.friction_upper) {
-        require(*c.contact.friction_upper >= 0.0 && *c.contact.friction_upper <= 10.0, r,
-                "contact.friction_upper must be in [0, 10]");
+        require(*c.contact.friction_upper >= 0.0 && *c.contact.friction_upper <= b::kMaxFriction,
+                r, "contact.friction_upper" + friction_range);
         require(*c.contact.interface > 0.0 && *c.contact.interface < 1.0, r,
                 "contact.interface must be in (0, 1) (a fraction of Ly)");
     }
@@ -197,19 +230,30 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
             if (auto f = e.value_exact<double>()) v = *f;
             else if (auto i = e.value_exact<int64_t>()) v = static_cast<double>(*i);
             else r.fail("box.aspect must be an array of 3 numbers");
-            require(std::isfinite(v) && v > 0.0, r, "box.aspect entries must be > 0");
+            require(std::isfinite(v) && v >= b::kMinAspect && v <= b::kMaxAspect, r,
+                    "box.aspect entries must be in [" + num(b::kMinAspect) + ", " +
+                        num(b::kMaxAspect) + "]");
             c.box.aspect[k] = v;
         }
     }
 
     c.drive.pressure = r.number("drive", "pressure").value_or(1.0);
     require(c.drive.pressure > 0.0, r, "drive.pressure must be > 0");
+    require_scale(c.drive.pressure, r, "drive.pressure");
     c.drive.inertia = r.number("drive", "inertia");
     c.drive.shear_rate = r.number("drive", "shear_rate");
     require(c.drive.inertia.has_value() != c.drive.shear_rate.has_value(), r,
             "give exactly one of drive.inertia and drive.shear_rate");
-    if (c.drive.inertia) require(*c.drive.inertia > 0.0, r, "drive.inertia must be > 0");
-    if (c.drive.shear_rate) require(*c.drive.shear_rate > 0.0, r, "drive.shear_rate must be > 0");
+    if (c.drive.inertia)
+        require(*c.drive.inertia > 0.0 && *c.drive.inertia <= b::kMaxInertia, r,
+                "drive.inertia must be in (0, " + num(b::kMaxInertia) +
+                    "] (above: a dilute gas, not dense flow)");
+    if (c.drive.shear_rate) {
+        require(*c.drive.shear_rate > 0.0, r, "drive.shear_rate must be > 0");
+        require(c.inertia() <= b::kMaxInertia, r,
+                "drive.shear_rate = " + num(*c.drive.shear_rate) + " gives I = " +
+                    num(c.inertia()) + ", above " + num(b::kMaxInertia) + " (a dilute gas)");
+    }
     auto strain = r.number("drive", "strain");
     require(strain.has_value(), r, "drive.strain is required");
     require(*strain > 0.0, r, "drive.strain must be > 0");
@@ -220,20 +264,31 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
                 "drive.transient must be in [0, drive.strain)");
 
     c.numerics.dt = r.number("numerics", "dt");
-    if (c.numerics.dt) require(*c.numerics.dt > 0.0, r, "numerics.dt must be > 0");
+    if (c.numerics.dt) {
+        require(*c.numerics.dt > 0.0, r, "numerics.dt must be > 0");
+        require(*c.numerics.dt <= b::kMaxDtScale * c.time_unit(), r,
+                "numerics.dt must be <= " + num(b::kMaxDtScale) + " t0 = " +
+                    num(b::kMaxDtScale * c.time_unit()));
+        require(*c.numerics.dt * c.shear_rate() <= b::kMaxStrainPerStep, r,
+                "numerics.dt gives a strain of " + num(*c.numerics.dt * c.shear_rate()) +
+                    " per step, above " + num(b::kMaxStrainPerStep));
+    }
     c.numerics.dt_scale = r.number("numerics", "dt_scale").value_or(c.numerics.dt_scale);
-    require(c.numerics.dt_scale > 0.0 && c.numerics.dt_scale <= 1.0, r,
-            "numerics.dt_scale must be in (0, 1]");
+    require(c.numerics.dt_scale > 0.0 && c.numerics.dt_scale <= b::kMaxDtScale, r,
+            "numerics.dt_scale must be in (0, " + num(b::kMaxDtScale) + "]");
     c.numerics.tolerance = r.number("numerics", "tolerance").value_or(c.numerics.tolerance);
     require(c.numerics.tolerance > 0.0 && c.numerics.tolerance < 1.0, r,
             "numerics.tolerance must be in (0, 1)");
-    c.numerics.max_sweeps =
-        static_cast<int>(r.integer("numerics", "max_sweeps").value_or(c.numerics.max_sweeps));
-    require(c.numerics.max_sweeps >= 1 && c.numerics.max_sweeps <= 1'000'000, r,
-            "numerics.max_sweeps must be in [1, 1e6]");
+    const auto sweeps = r.integer("numerics", "max_sweeps").value_or(c.numerics.max_sweeps);
+    require(sweeps >= 1 && sweeps <= b::kMaxSweeps, r,
+            "numerics.max_sweeps must be in [1, " + num(b::kMaxSweeps) + "]");
+    c.numerics.max_sweeps = static_cast<int>(sweeps);
     c.numerics.barostat_mass =
         r.number("numerics", "barostat_mass").value_or(c.numerics.barostat_mass);
-    require(c.numerics.barostat_mass > 0.0, r, "numerics.barostat_mass must be > 0");
+    require(c.numerics.barostat_mass >= b::kMinBarostatMass &&
+                c.numerics.barostat_mass <= b::kMaxBarostatMass,
+            r, "numerics.barostat_mass must be in [" + num(b::kMinBarostatMass) + ", " +
+                   num(b::kMaxBarostatMass) + "] (total grain masses)");
     c.numerics.overlap_correction =
         r.number("numerics", "overlap_correction").value_or(c.numerics.overlap_correction);
     require(c.numerics.overlap_correction >= 0.0 && c.numerics.overlap_correction <= 1.0, r,
@@ -242,16 +297,46 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
         r.number("numerics", "preparation_time").value_or(c.numerics.preparation_time);
     require(c.numerics.preparation_time >= 0.0, r, "numerics.preparation_time must be >= 0");
 
-    c.output.layers = static_cast<int>(r.integer("output", "layers").value_or(c.output.layers));
-    require(c.output.layers >= 1 && c.output.layers <= 100'000, r,
-            "output.layers must be in [1, 1e5]");
+    const long long max_layers = std::min(b::kMaxLayers, *count / b::kMinGrainsPerLayer);
+    const auto layers = r.integer("output", "layers").value_or(c.output.layers);
+    require(layers >= 1 && layers <= max_layers, r,
+            "output.layers must be in [1, " + num(max_layers) + "] (at most " +
+                num(b::kMaxLayers) + " and one layer per " + num(b::kMinGrainsPerLayer) +
+                " grains)");
+    c.output.layers = static_cast<int>(layers);
     c.output.sample_strain = r.number("output", "sample_strain").value_or(c.output.sample_strain);
     require(c.output.sample_strain > 0.0 && c.output.sample_strain <= c.drive.strain, r,
             "output.sample_strain must be in (0, drive.strain]");
+    require(c.drive.strain / c.output.sample_strain <= b::kMaxSamples, r,
+            "drive.strain / output.sample_strain gives " +
+                num(c.drive.strain / c.output.sample_strain) + " samples, above " +
+                num(b::kMaxSamples));
+    require(c.drive.strain - c.transient_strain() >=
+                b::kMinSteadySamples * c.output.sample_strain * (1.0 - 1e-9),
+            r, "drive.strain - drive.transient must span at least " +
+                   num(b::kMinSteadySamples) + " x output.sample_strain (an error bar needs " +
+                   num(b::kMinSteadySamples) + " samples)");
     c.output.checkpoint_seconds =
         r.number("output", "checkpoint_seconds").value_or(c.output.checkpoint_seconds);
     require(c.output.checkpoint_seconds > 0.0, r, "output.checkpoint_seconds must be > 0");
+
+    // Last, when every input is known to be sane: the work it implies.
+    const Config::StepEstimate steps = c.estimated_steps();
+    require(steps.total() <= b::kMaxSteps, r,
+            "the run would take about " + num(steps.total()) + " steps (preparation " +
+                num(steps.preparation) + ", shear " + num(steps.shear) + "), above " +
+                num(b::kMaxSteps) + ": check drive.strain, drive.inertia/shear_rate, "
+                "numerics.dt/dt_scale and numerics.preparation_time");
     return c;
+}
+
+std::string work_estimate_line(const Config& c) {
+    const Config::StepEstimate e = c.estimated_steps();
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "# estimated steps: %.4g (preparation %.4g, shear %.4g), %.4g grain-steps\n",
+                  e.total(), e.preparation, e.shear, e.total() * c.grains.count);
+    return buf;
 }
 
 Config load_config_file(const std::string& path, const std::vector<std::string>& overrides) {

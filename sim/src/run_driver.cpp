@@ -126,6 +126,7 @@ int run_simulation(const Config& config, const RunOptions& options) {
     double last_checkpoint = 0.0, last_progress = -1e9;
     const double strain_at_start = sim.strain();
     const double prep_total = config.numerics.preparation_time * config.time_unit();
+    const double steps_estimate = config.estimated_steps().total();
 
     try {
     while (sim.phase() != Simulation::Phase::Done) {
@@ -149,18 +150,20 @@ int run_simulation(const Config& config, const RunOptions& options) {
             char line[256];
             if (sim.phase() == Simulation::Phase::Preparation) {
                 std::snprintf(line, sizeof line,
-                              "\rpreparing: t = %.0f / %.0f, phi = %.3f, %.0f steps/s      ",
-                              sim.time(), prep_total, sim.solid_fraction(),
-                              sim.steps() / std::max(now, 1e-9));
+                              "\rpreparing: t = %.0f / %.0f, phi = %.3f, step %lld / ~%.3g, "
+                              "%.0f steps/s      ",
+                              sim.time(), prep_total, sim.solid_fraction(), sim.steps(),
+                              steps_estimate, sim.steps() / std::max(now, 1e-9));
             } else {
                 const double done = sim.strain() - strain_at_start;
                 const double rate = done / std::max(now, 1e-9);
                 const double eta = (config.drive.strain - sim.strain()) / std::max(rate, 1e-300);
                 std::snprintf(line, sizeof line,
-                              "\rstrain %.3f / %.3f (%.0f%%), %.3g strain/s, ETA %s      ",
+                              "\rstrain %.3f / %.3f (%.0f%%), step %lld / ~%.3g, %.3g strain/s, "
+                              "ETA %s      ",
                               sim.strain(), config.drive.strain,
-                              100.0 * sim.strain() / config.drive.strain, rate,
-                              format_duration(eta).c_str());
+                              100.0 * sim.strain() / config.drive.strain, sim.steps(),
+                              steps_estimate, rate, format_duration(eta).c_str());
             }
             std::cerr << line << std::flush;
         }
@@ -173,11 +176,7 @@ int run_simulation(const Config& config, const RunOptions& options) {
     RunInfo info;
     info.started_at = started_at;
     info.wall_seconds = wall_before + elapsed();
-    write_timeseries_csv((partial / "timeseries.csv").string(), sim);
-    write_profile_csv((partial / "profile.csv").string(), sim);
-    write_snapshot_csv((partial / "snapshot.csv").string(), sim);
-    write_manifest_json((partial / "manifest.json").string(), sim, info);
-    write_summary_json((partial / "summary.json").string(), sim, info);
+    write_run_outputs(partial.string(), sim, info);
     fs::remove(partial / "checkpoint.bin");
     fs::rename(partial, out);
     if (!options.quiet)

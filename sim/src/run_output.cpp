@@ -1,11 +1,15 @@
 #include "granular/run_output.hpp"
 
+#include "granular/finite_output.hpp"
+
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #ifndef GRANULAR_VERSION
@@ -19,22 +23,28 @@
 #endif
 
 namespace granular {
+
+const std::vector<std::string> kResultFiles = {"config.toml", "timeseries.csv", "profile.csv",
+                                                "snapshot.csv", "summary.json"};
+
 namespace {
 
-std::ofstream open_for_writing(const std::string& path) {
-    std::ofstream out(path);
-    if (!out) throw std::runtime_error("cannot write " + path);
+std::ostringstream text_stream() {
+    std::ostringstream out;
     out.precision(10);
     return out;
 }
 
-nlohmann::json number_or_null(double v) {
-    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+void write_text(const std::string& path, const std::string& text) {
+    std::ofstream out(path, std::ios::binary);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error("cannot write " + path);
 }
 
-nlohmann::json mean_err(const MeanWithError& m) {
-    return {{"mean", number_or_null(m.mean)}, {"err", number_or_null(m.err)}};
-}
+// Non-finite values stay in the JSON (rendered as null) so that the check
+// before writing names them, instead of being hidden.
+nlohmann::json mean_err(const MeanWithError& m) { return {{"mean", m.mean}, {"err", m.err}}; }
 
 std::vector<Sample> steady_samples(const Simulation& sim) {
     std::vector<Sample> out;
@@ -59,7 +69,8 @@ std::string simulator_version() {
     // of a default changes results, so it must change the version that the
     // pipeline's run cache hashes.
     const Config reference = parse_config(
-        "[grains]\ncount = 2\nradius_min = 1\n[contact]\nfriction = 0\n"
+        // (100 grains: the fewest for which the default output.layers is valid)
+        "[grains]\ncount = 100\nradius_min = 1\n[contact]\nfriction = 0\n"
         "[drive]\ninertia = 1\nstrain = 1\n",
         "defaults");
     uint32_t h = 2166136261u;  // FNV-1a
@@ -80,8 +91,8 @@ std::string build_description() {
     return compiler + ", " + GRANULAR_BUILD_TYPE;
 }
 
-void write_timeseries_csv(const std::string& path, const Simulation& sim) {
-    auto out = open_for_writing(path);
+std::string timeseries_csv(const Simulation& sim) {
+    auto out = text_stream();
     out << "t,gamma,Ly,phi,sxx,syy,szz,sxy,sxz,syz,inertia,contacts,sweeps,residual,max_overlap\n";
     const double d = sim.config().mean_diameter();
     for (const Sample& s : sim.samples()) {
@@ -92,10 +103,11 @@ void write_timeseries_csv(const std::string& path, const Simulation& sim) {
             << ',' << s.contacts << ',' << s.sweeps << ',' << s.residual << ','
             << s.max_overlap / d << '\n';
     }
+    return out.str();
 }
 
-void write_profile_csv(const std::string& path, const Simulation& sim) {
-    auto out = open_for_writing(path);
+std::string profile_csv(const Simulation& sim) {
+    auto out = text_stream();
     double Ly_mean = 0.0;
     const auto steady = steady_samples(sim);
     for (const Sample& s : steady) Ly_mean += s.Ly;
@@ -108,18 +120,20 @@ void write_profile_csv(const std::string& path, const Simulation& sim) {
             << r.shear_rate_ratio << ',' << r.phi << ',' << r.tau << ',' << r.syy << ','
             << f.at(r.y_frac, 1.0) << '\n';
     }
+    return out.str();
 }
 
-void write_snapshot_csv(const std::string& path, const Simulation& sim) {
-    auto out = open_for_writing(path);
+std::string snapshot_csv(const Simulation& sim) {
+    auto out = text_stream();
     out << "x,y,z,radius,vx\n";
     const Grains& g = sim.grains();
     for (std::size_t i = 0; i < g.size(); ++i)
         out << g.position[i].x() << ',' << g.position[i].y() << ',' << g.position[i].z() << ','
             << g.radius[i] << ',' << g.velocity[i].x() << '\n';
+    return out.str();
 }
 
-void write_summary_json(const std::string& path, const Simulation& sim, const RunInfo& info) {
+std::string summary_json(const Simulation& sim, const RunInfo& info) {
     const auto steady = steady_samples(sim);
     std::vector<double> phi, mu, sxx, szz, syy, Lx, Ly, Lz;
     for (const Sample& s : steady) {
@@ -141,14 +155,14 @@ void write_summary_json(const std::string& path, const Simulation& sim, const Ru
     j["sxx_syy"] = mean_err(block_average(sxx));
     j["szz_syy"] = mean_err(block_average(szz));
     j["syy"] = mean_err(syy_m);
-    j["inertia"] = number_or_null(c.shear_rate() * d * std::sqrt(c.grains.density / syy_m.mean));
+    j["inertia"] = c.shear_rate() * d * std::sqrt(c.grains.density / syy_m.mean);
     j["inertia_imposed"] = c.inertia();
     j["shear_rate"] = c.shear_rate();
     j["strain"] = sim.strain();
     j["transient"] = c.transient_strain();
     j["n_grains"] = c.grains.count;
     j["n_samples"] = steady.size();
-    j["box"] = {sim.cell().Lx, number_or_null(block_average(Ly).mean), sim.cell().Lz};
+    j["box"] = {sim.cell().Lx, block_average(Ly).mean, sim.cell().Lz};
     j["final_box"] = {sim.cell().Lx, sim.cell().Ly, sim.cell().Lz};
     j["shear_offset"] = sim.cell().shear_offset;
     j["max_overlap"] = sim.max_overlap_seen() / d;
@@ -161,11 +175,37 @@ void write_summary_json(const std::string& path, const Simulation& sim, const Ru
     j["solver_seconds"] = sim.solve_seconds;
     j["search_seconds"] = sim.search_seconds;
     j["contact_updates"] = sim.contact_updates;
-    auto out = open_for_writing(path);
-    out << j.dump(2) << '\n';
+    return j.dump(2) + '\n';
 }
 
-void write_manifest_json(const std::string& path, const Simulation& sim, const RunInfo& info) {
+void write_timeseries_csv(const std::string& path, const Simulation& sim) {
+    const std::string text = timeseries_csv(sim);
+    require_finite_csv("timeseries.csv", text);
+    write_text(path, text);
+}
+
+void write_run_outputs(const std::string& dir, const Simulation& sim, const RunInfo& info) {
+    namespace fs = std::filesystem;
+    const std::vector<std::pair<std::string, std::string>> files = {
+        {"timeseries.csv", timeseries_csv(sim)},
+        {"profile.csv", profile_csv(sim)},
+        {"snapshot.csv", snapshot_csv(sim)},
+        {"summary.json", summary_json(sim, info)}};
+    for (const auto& [name, text] : files) {
+        if (name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0)
+            require_finite_json(name, text);
+        else
+            require_finite_csv(name, text);
+    }
+    nlohmann::json sizes;
+    for (const auto& [name, text] : files) {
+        write_text((fs::path(dir) / name).string(), text);
+        sizes[name] = text.size();
+    }
+    sizes["config.toml"] = fs::file_size(fs::path(dir) / "config.toml");
+    for (const std::string& name : kResultFiles)
+        if (!sizes.contains(name)) throw std::logic_error("result file " + name + " not written");
+
     nlohmann::json j;
     j["simulator"] = "granular-shear";
     j["version"] = simulator_version();
@@ -175,8 +215,10 @@ void write_manifest_json(const std::string& path, const Simulation& sim, const R
     j["host"] = host_name();
     j["started_at"] = info.started_at;
     j["wall_seconds"] = info.wall_seconds;
-    auto out = open_for_writing(path);
-    out << j.dump(2) << '\n';
+    j["files"] = sizes;
+    const std::string manifest = j.dump(2) + '\n';
+    require_finite_json("manifest.json", manifest);
+    write_text((fs::path(dir) / "manifest.json").string(), manifest);
 }
 
 }  // namespace granular

@@ -72,6 +72,14 @@ struct Config {
     double inertia() const;         // I from gamma_dot
     double time_step() const;       // resolved dt
     double transient_strain() const;
+
+    // Work estimate: steps of the preparation (preparation_time t0 / dt) and
+    // of the shear (strain / (gamma_dot dt)). Exact up to the last step.
+    struct StepEstimate {
+        double preparation = 0.0, shear = 0.0;
+        double total() const { return preparation + shear; }
+    };
+    StepEstimate estimated_steps() const;
 };
 
 // Parse a TOML document (the text of a file) with "section.key=value"
@@ -83,5 +91,8 @@ Config load_config_file(const std::string& path,
 
 // Every key with its resolved value, as TOML (what config.toml contains).
 std::string resolved_toml(const Config& config);
+
+// One comment line with the work estimate (printed by --print-config).
+std::string work_estimate_line(const Config& config);
 
 }  // namespace granular

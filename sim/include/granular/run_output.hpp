@@ -3,19 +3,33 @@
 #include "granular/simulation.hpp"
 
 #include <string>
+#include <vector>
 
 namespace granular {
+
+// The files a finished run holds besides manifest.json, in writing order.
+extern const std::vector<std::string> kResultFiles;
 
 struct RunInfo {
     std::string started_at;  // ISO 8601, UTC
     double wall_seconds = 0.0;
 };
 
+// Each file rendered in memory (what is written, byte for byte).
+std::string timeseries_csv(const Simulation& sim);
+std::string profile_csv(const Simulation& sim);
+std::string snapshot_csv(const Simulation& sim);
+std::string summary_json(const Simulation& sim, const RunInfo& info);
+
+// timeseries.csv alone (checkpoints), checked for non-finite numbers first.
 void write_timeseries_csv(const std::string& path, const Simulation& sim);
-void write_profile_csv(const std::string& path, const Simulation& sim);
-void write_snapshot_csv(const std::string& path, const Simulation& sim);
-void write_summary_json(const std::string& path, const Simulation& sim, const RunInfo& info);
-void write_manifest_json(const std::string& path, const Simulation& sim, const RunInfo& info);
+
+// The result files of a finished run into `dir` (which already holds
+// config.toml): all rendered and checked first (NonFiniteOutput: nothing is
+// written), then written, manifest.json last. The manifest lists every
+// result file with its size in bytes: a folder is complete exactly when its
+// files match that list (pipeline/cache.py).
+void write_run_outputs(const std::string& dir, const Simulation& sim, const RunInfo& info);
 
 // Version strings baked in at build time.
 std::string simulator_version();  // semantic version (part of the run hash)
