@@ -70,6 +70,7 @@ if(GRANULAR_TESTS)
     tests/cpp/test_conservation.cpp
     tests/cpp/test_barostat.cpp
     tests/cpp/test_config.cpp
+    tests/cpp/test_finite_output.cpp
     tests/cpp/test_observables.cpp
     tests/cpp/test_sheared_packing.cpp)
   target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)

@@ -334,7 +334,7 @@ std::string work_estimate_line(const Config& c) {
     const Config::StepEstimate e = c.estimated_steps();
     char buf[160];
     std::snprintf(buf, sizeof buf,
-                  "# estimated steps: %.4g (preparation %.4g, shear %.4g), %.4g grain-steps\n",
+                  "# estimated steps: %.0f (preparation %.0f, shear %.0f), %.3g grain-steps\n",
                   e.total(), e.preparation, e.shear, e.total() * c.grains.count);
     return buf;
 }

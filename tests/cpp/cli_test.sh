@@ -44,6 +44,12 @@ expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" -
 expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
 expect_error "--out is required" --config "$work/run.toml"
 expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20
+# values that used to run (or write NaN) are refused with the reason
+expect_error "drive.pressure must be in" --config "$work/run.toml" --out "$work/out" --set drive.pressure=1e300
+expect_error "would take about" --config "$work/run.toml" --out "$work/out" --set numerics.dt=1e-300
+expect_error "drive.inertia must be in (0, 1]" --config "$work/run.toml" --out "$work/out" --set drive.inertia=2
+# the work estimate is shown before a run
+"$bin" --config "$work/run.toml" --print-config | grep -q "^# estimated steps: [0-9]" || fail "--print-config has no estimate"
 "$bin" --version | grep -q "granular-shear" || fail "--version"
 "$bin" --help | grep -q -- "--resume" || fail "--help"
 
@@ -53,6 +59,15 @@ for f in summary.json timeseries.csv profile.csv config.toml manifest.json snaps
   [ -s "$work/ref/$f" ] || fail "missing $f"
 done
 [ ! -e "$work/ref/checkpoint.bin" ] || fail "checkpoint left in a finished run"
+# the manifest lists every result file with its size
+/usr/bin/python3 - "$work/ref" <<'PY' || fail "manifest.json does not match the files"
+import json, os, sys
+folder = sys.argv[1]
+files = json.load(open(os.path.join(folder, "manifest.json")))["files"]
+assert set(files) == {"config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json"}, files
+for name, size in files.items():
+    assert os.path.getsize(os.path.join(folder, name)) == size, name
+PY
 # refuses to overwrite a finished run
 "$bin" --config "$work/run.toml" --out "$work/ref" --quiet 2>/dev/null && fail "overwrote a finished run"
 

@@ -73,3 +73,53 @@ TEST(Config, RejectsBadInputWithOneLineMessages) {
         EXPECT_EQ(msg.rfind("run.toml", 0), 0u) << msg;  // names its source
     }
 }
+
+TEST(Config, WorkEstimateIsTheHandCount) {
+    // t0 = 2.3, dt = 0.05 t0; preparation 100 t0 = 2000 steps; a shear step
+    // advances I * dt/t0 = 2.5e-4 of strain, so strain 10 takes 40000.
+    const Config c = parse_config(kValid, "run.toml");
+    const Config::StepEstimate e = c.estimated_steps();
+    EXPECT_NEAR(e.preparation, 2000.0, 1.0);
+    EXPECT_NEAR(e.shear, 40000.0, 1.0);
+    // With I = 0.05 the strain per step hits the automatic cap 1e-3.
+    EXPECT_NEAR(parse_config(kValid, "run.toml", {"drive.inertia=0.05"}).estimated_steps().shear,
+                10.0 / 1e-3, 1.0);
+    EXPECT_NE(granular::work_estimate_line(c).find("42000"), std::string::npos)
+        << granular::work_estimate_line(c);
+}
+
+TEST(Config, RefusesValuesOutsideTheSanityBoundsWithTheReason) {
+    // The seven configs of issue 12 that were accepted or wrote NaN.
+    const std::string v = kValid;
+    const std::pair<const char*, const char*> cases[] = {
+        {"drive.pressure=1e300", "drive.pressure must be in [1e-06, 1e+06]"},
+        {"drive.inertia=1e300", "drive.inertia must be in (0, 1]"},
+        {"drive.inertia=1e-300", "steps"},
+        {"drive.strain=4611686018427387904", "drive.strain"},
+        {"numerics.preparation_time=4611686018427387904", "steps (preparation 9.2"},
+        {"numerics.dt=1e-300", "steps"},
+        {"numerics.dt_scale=1e-300", "steps"},
+        // and their relatives
+        {"drive.inertia=1.5", "(0, 1]"},
+        {"grains.density=1e-300", "grains.density must be in"},
+        {"grains.radius_min=1e9", "grains.radius_min must be in"},
+        {"grains.radius_max=1e300", "radius_max must be <= 10 x"},
+        {"box.aspect=[1e300, 1, 1]", "box.aspect entries must be in"},
+        {"numerics.barostat_mass=1e-300", "barostat_mass must be in"},
+        {"numerics.dt=100", "numerics.dt must be <= 1 t0"},
+        {"output.layers=51", "output.layers must be in [1, 50]"},
+        {"output.sample_strain=9", "at least 2 x output.sample_strain"},
+        {"output.sample_strain=1e-6", "samples, above 1e+06"},
+    };
+    for (const auto& [set, reason] : cases) {
+        const std::string msg = error_of(v, {set});
+        EXPECT_NE(msg.find(reason), std::string::npos) << set << " -> " << msg;
+        EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+    // A shear rate is bounded through the inertia it implies: 1 / t0 is I = 1.
+    EXPECT_EQ(error_of(v, {"drive.inertia=1", "drive.inertia=1"}), "");
+    const std::string no_inertia = v.substr(0, v.find("inertia")) + "strain = 10\n";
+    EXPECT_EQ(error_of(no_inertia, {"drive.shear_rate=0.43"}), "");  // I = 0.989
+    EXPECT_NE(error_of(no_inertia, {"drive.shear_rate=0.44"}).find("gives I = 1.01"),
+              std::string::npos);
+}
