@@ -17,11 +17,17 @@ import subprocess
 HASH_LENGTH = 16
 HASH_PATTERN = re.compile(r"^[0-9a-f]{%d}(\.partial)?$" % HASH_LENGTH)
 
+# The contract of a finished run (README "Output folder"): these files, and
+# manifest.json listing them (and anything else written) with their sizes in
+# bytes.  The simulator writes the manifest last (sim/src/run_output.cpp).
+RESULT_FILES = ("config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json")
+MANIFEST = "manifest.json"
+
 DONE = "done"
 MISSING = "missing"
 PARTIAL = "partial"            # resumable: checkpoint.bin present
 PARTIAL_RESTART = "partial-restart"  # no checkpoint yet: start afresh
-INCOMPLETE = "incomplete"      # DIR without summary.json: never written by the simulator
+INCOMPLETE = "incomplete"      # DIR whose files do not match its manifest
 STALE = "stale"
 
 
@@ -98,20 +104,49 @@ def run_paths(results_root, profile_name, run, version):
                     run_hash(run.config, version))
 
 
+def completeness_problem(folder):
+    """Why `folder` is not a complete run, in a few words; None when it is.
+
+    Complete: every file of RESULT_FILES is present, and every file the
+    manifest lists (all of those, at least) has exactly the listed size.  A
+    missing file, a truncated copy or a folder assembled by hand fails.
+    """
+    folder = pathlib.Path(folder)
+    try:
+        listed = json.loads((folder / MANIFEST).read_text())["files"]
+    except FileNotFoundError:
+        return f"no {MANIFEST}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return f"{MANIFEST} unreadable or without a file list"
+    if not isinstance(listed, dict):
+        return f"{MANIFEST} has no file list"
+    for name in RESULT_FILES:
+        if name not in listed:
+            return f"{MANIFEST} does not list {name}"
+    for name, size in sorted(listed.items()):
+        path = folder / name
+        if not path.is_file():
+            return f"{name} missing"
+        actual = path.stat().st_size
+        if actual != size:
+            return f"{name} has {actual} bytes, {MANIFEST} says {size}"
+    return None
+
+
 def state_of(paths):
     if paths.final.is_dir():
-        return DONE if (paths.final / "summary.json").is_file() else INCOMPLETE
+        return DONE if completeness_problem(paths.final) is None else INCOMPLETE
     if paths.partial.is_dir():
         return PARTIAL if paths.checkpoint.is_file() else PARTIAL_RESTART
     return MISSING
 
 
 STATE_REASONS = {
-    DONE: "summary.json present",
+    DONE: "every result file present, sizes as in manifest.json",
     MISSING: "not run yet with this config and simulator version",
     PARTIAL: "interrupted; resumes from checkpoint.bin",
     PARTIAL_RESTART: "interrupted before its first checkpoint; starts afresh",
-    INCOMPLETE: "folder without summary.json; will be removed and rerun",
+    INCOMPLETE: "files do not match manifest.json; will be removed and rerun",
 }
 
 

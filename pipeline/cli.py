@@ -90,6 +90,8 @@ def print_status(profile, runs, version, results_root, stream=sys.stdout):
             state = cache.state_of(paths)
             counts[state] = counts.get(state, 0) + 1
             note = cache.STATE_REASONS[state]
+            if state == cache.INCOMPLETE:
+                note += f": {cache.completeness_problem(paths.final)}"
             if state == cache.DONE:
                 finished.append((run, paths))
             else:

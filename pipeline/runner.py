@@ -112,8 +112,9 @@ def failure_reason(job, returncode):
     if returncode != 0:
         detail = last_log_line(job.paths.log_file)
         return f"exit status {returncode}" + (f": {detail}" if detail else "")
-    if not (job.paths.final / "summary.json").is_file():
-        return f"exit status 0 but no {job.paths.final.name}/summary.json"
+    problem = cache.completeness_problem(job.paths.final)
+    if problem is not None:
+        return f"exit status 0 but {job.paths.final.name} is not complete: {problem}"
     return None
 
 

@@ -264,9 +264,13 @@ def write_outputs(config, partial, phi, mu, inertia, rng):
         for key in sorted(config[section]):
             resolved.append(f"{key} = {json.dumps(config[section][key])}")
     (partial / "config.toml").write_text("\n".join(resolved) + "\n")
+    # Last, as the simulator does: the list of result files with their sizes.
+    files = {name: (partial / name).stat().st_size for name in (
+        "config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json")}
     (partial / "manifest.json").write_text(json.dumps({
         "version": version(), "git_describe": "fake", "compiler": "python",
-        "build_type": "fake", "seed": grains["seed"], "host": "test", "wall_seconds": 0.1}))
+        "build_type": "fake", "seed": grains["seed"], "host": "test", "wall_seconds": 0.1,
+        "files": files}))
 
 
 def version():
