@@ -297,7 +297,8 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
         r.number("numerics", "preparation_time").value_or(c.numerics.preparation_time);
     require(c.numerics.preparation_time >= 0.0, r, "numerics.preparation_time must be >= 0");
 
-    const long long max_layers = std::min(b::kMaxLayers, *count / b::kMinGrainsPerLayer);
+    const long long max_layers =
+        std::min(b::kMaxLayers, std::max(1LL, *count / b::kMinGrainsPerLayer));
     const auto layers = r.integer("output", "layers").value_or(c.output.layers);
     require(layers >= 1 && layers <= max_layers, r,
             "output.layers must be in [1, " + num(max_layers) + "] (at most " +

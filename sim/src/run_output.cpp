@@ -1,5 +1,6 @@
 #include "granular/run_output.hpp"
 
+#include "granular/config_bounds.hpp"
 #include "granular/finite_output.hpp"
 
 #include <nlohmann/json.hpp>
@@ -68,10 +69,12 @@ std::string simulator_version() {
     // The release number plus a fingerprint of every default value: a change
     // of a default changes results, so it must change the version that the
     // pipeline's run cache hashes.
+    // The fewest grains for which the default output.layers is valid.
+    const long long grains = OutputConfig{}.layers * bounds::kMinGrainsPerLayer;
     const Config reference = parse_config(
-        // (100 grains: the fewest for which the default output.layers is valid)
-        "[grains]\ncount = 100\nradius_min = 1\n[contact]\nfriction = 0\n"
-        "[drive]\ninertia = 1\nstrain = 1\n",
+        "[grains]\ncount = " + std::to_string(grains) +
+            "\nradius_min = 1\n[contact]\nfriction = 0\n"
+            "[drive]\ninertia = 1\nstrain = 1\n",
         "defaults");
     uint32_t h = 2166136261u;  // FNV-1a
     for (unsigned char ch : resolved_toml(reference)) h = (h ^ ch) * 16777619u;

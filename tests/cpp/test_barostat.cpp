@@ -32,7 +32,7 @@ TEST_P(Barostat, ReachesAndHoldsTheTargetStress) {
         std::to_string(pressure) + "\nseed = 3\n[contact]\nfriction = 0.3\n[drive]\npressure = " +
         std::to_string(pressure) +
         "\ninertia = 1e-2\nstrain = 1.2\n[numerics]\npreparation_time = 40\ntolerance = 1e-3\n"
-        "[output]\nsample_strain = 0.02\n";
+        "[output]\nsample_strain = 0.02\nlayers = 10\n";
     Simulation sim(parse_config(text, "test"));
     const double L0 = sim.cell().Ly;
     while (sim.phase() == Simulation::Phase::Preparation) sim.advance();

@@ -9,7 +9,7 @@ using granular::parse_config;
 
 namespace {
 const char* kValid =
-    "[grains]\ncount = 100\nradius_min = 1.0\nradius_max = 1.3\n"
+    "[grains]\ncount = 400\nradius_min = 1.0\nradius_max = 1.3\n"
     "[contact]\nfriction = 0.2\n[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 10\n";
 
 std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
@@ -24,7 +24,7 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
 
 TEST(Config, ValidConfigResolvesDefaultsAndDerivedValues) {
     const Config c = parse_config(kValid, "run.toml");
-    EXPECT_EQ(c.grains.count, 100);
+    EXPECT_EQ(c.grains.count, 400);
     EXPECT_DOUBLE_EQ(c.mean_diameter(), 2.3);
     EXPECT_DOUBLE_EQ(c.transient_strain(), 2.5);
     EXPECT_NEAR(c.inertia(), 5e-3, 1e-15);
@@ -84,7 +84,9 @@ TEST(Config, WorkEstimateIsTheHandCount) {
     // With I = 0.05 the strain per step hits the automatic cap 1e-3.
     EXPECT_NEAR(parse_config(kValid, "run.toml", {"drive.inertia=0.05"}).estimated_steps().shear,
                 10.0 / 1e-3, 1.0);
-    EXPECT_NE(granular::work_estimate_line(c).find("42000"), std::string::npos)
+    EXPECT_NE(granular::work_estimate_line(c).find(
+                  "42000 (preparation 2000, shear 40000), 1.68e+07 grain-steps"),
+              std::string::npos)
         << granular::work_estimate_line(c);
 }
 

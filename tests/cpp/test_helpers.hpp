@@ -13,7 +13,7 @@ inline Config make_config(const std::string& extra = "", int count = 2, double f
                        "\nradius_min = 1.0\n[contact]\nfriction = " + std::to_string(friction) +
                        "\n[drive]\nshear_rate = 0.01\nstrain = 1.0\n" + extra;
     // Hand-made sets of a few grains: one profile layer (the default 40
-    // layers need 80 grains, config_bounds.hpp).
+    // layers need 320 grains, config_bounds.hpp).
     if (extra.find("[output]") == std::string::npos) text += "\n[output]\nlayers = 1\n";
     return parse_config(text, "test");
 }

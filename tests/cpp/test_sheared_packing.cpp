@@ -13,7 +13,7 @@ TEST(ShearedPacking, SteadyStateAveragesArePhysical) {
         "[grains]\ncount = 300\nradius_min = 1.0\nradius_max = 1.3\nseed = 5\n"
         "[contact]\nfriction = 0.2\n"
         "[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 2.5\ntransient = 0.7\n"
-        "[numerics]\npreparation_time = 40\n",
+        "[numerics]\npreparation_time = 40\n[output]\nlayers = 30\n",
         "test");
     Simulation sim(cfg);
     std::vector<double> mu, phi, syy, sxx, szz;

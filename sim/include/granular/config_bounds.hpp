@@ -30,8 +30,10 @@ constexpr long long kMaxGrains = 50'000'000;
 constexpr long long kMaxSweeps = 1'000'000;
 constexpr long long kMaxLayers = 100'000;
 // A layer profile averages grain centres: with fewer grains than this per
-// layer on average, layers are left empty and their velocity is undefined.
-constexpr long long kMinGrainsPerLayer = 2;
+// layer on average, a short run leaves layers empty (their velocity is
+// undefined). Measured on 80-400 grains sheared to 0.05: 4 per layer left an
+// empty layer in 1 of 3 runs, 5 in 1 of 8, 6 in none of 16; 8 leaves a margin.
+constexpr long long kMinGrainsPerLayer = 8;
 
 // Time step: the automatic dt is capped so that the strain per step stays
 // below kAutoStrainPerStep; an explicit dt may not exceed kMaxStrainPerStep
