@@ -43,7 +43,7 @@ expect_error "radius_min must be > 0" --config "$work/run.toml" --out "$work/out
 expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" --set contact.friction=12
 expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
 expect_error "--out is required" --config "$work/run.toml"
-expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20
+expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20 --set output.layers=1
 # values that used to run (or write NaN) are refused with the reason
 expect_error "drive.pressure must be in" --config "$work/run.toml" --out "$work/out" --set drive.pressure=1e300
 expect_error "would take about" --config "$work/run.toml" --out "$work/out" --set numerics.dt=1e-300
