@@ -69,6 +69,11 @@ if(GRANULAR_TESTS)
     tests/cpp/test_periodic_images.cpp
     tests/cpp/test_conservation.cpp
     tests/cpp/test_barostat.cpp
+    tests/cpp/test_barostat_response.cpp
+    tests/cpp/test_friction_by_position.cpp
+    tests/cpp/test_layer_profile.cpp
+    tests/cpp/test_overlap_correction.cpp
+    tests/cpp/test_stress_tensor.cpp
     tests/cpp/test_config.cpp
     tests/cpp/test_finite_output.cpp
     tests/cpp/test_observables.cpp

@@ -124,9 +124,11 @@ TEST(LeesEdwards, CrossingGrainReentersWithShiftedPositionAndVelocity) {
 }
 
 TEST(LeesEdwards, ContactPersistsWhenAGrainCrossesTheBoundary) {
-    // A resting contact straddling y = Ly; one grain crosses during the step.
-    // The next step must find the same impulse (warm start matched by pair and
-    // relabelled image), so it converges in one sweep.
+    // A contact straddling y = Ly; grain 0 crosses the top during the step.
+    // The impulse carried to the next step must be relabelled with the image
+    // that joins the same two grains after the wrap: before, j = 1 was in the
+    // same cell image (0, 0, 0) below i = 0; after, i sits at the bottom and
+    // j's image one Ly below it: k' = k + w_i - w_j = (0, -1, 0).
     ShearedCell cell = cube(20.0);
     Grains g;
     g.add(Vec3(10.0, 19.999, 10.0), 1.0);
@@ -140,9 +142,52 @@ TEST(LeesEdwards, ContactPersistsWhenAGrainCrossesTheBoundary) {
     Config c = make_config("[numerics]\ndt = 0.1\ntolerance = 1e-10\nmax_sweeps = 100\n", 3, 0.5);
     Simulation s(c, g, cell);
     s.step(frozen_box());
+    ASSERT_EQ(s.solver().rows().size(), 1u);
+    const ContactRow before = s.solver().rows()[0];
+    EXPECT_EQ(before.image, (ImageShift{0, 0, 0}));
     ASSERT_LT(s.grains().position[0].y(), 1.0);  // wrapped to the bottom
+    ASSERT_EQ(s.warm_start().size(), 1u);
+    const WarmStartEntry carried = s.warm_start()[0];
+    EXPECT_EQ(carried.image, (ImageShift{0, -1, 0}));
+    EXPECT_EQ(carried.impulse, before.impulse);
+    // Grain 0 pushed up by grain 1: R_y = m (0.03 - 0.02) / 2, m = 4 pi / 3.
+    EXPECT_NEAR(carried.impulse.y(), 0.5 * 0.01 * 4.0 / 3.0 * 3.14159265358979, 1e-12);
+    // The relabelled image joins the same two grains: still touching.
+    const Vec3 b = s.cell().branch(s.grains().position[0], s.grains().position[1], carried.image);
+    EXPECT_NEAR(b.norm(), 2.0, 1e-12);
+    EXPECT_NEAR(b.y(), 2.0, 1e-12);
+    // The next search finds that image, so the warm start is matched.
     s.step(frozen_box());
-    const auto rows = s.solver().rows();
-    ASSERT_EQ(rows.size(), 1u);
-    EXPECT_EQ(rows[0].image.ky, -1);
+    ASSERT_EQ(s.solver().rows().size(), 1u);
+    EXPECT_EQ(s.solver().rows()[0].image, carried.image);
+}
+
+TEST(LeesEdwards, WarmStartFollowsTheWrapOfTheShearOffset) {
+    // Grain 0 at the top touches the image of grain 1 (at the bottom) above
+    // it: k = (-1, 1, 0) while shear_offset = Lx - 1e-4. The offset wraps past
+    // Lx during the step (offset -> offset - Lx), so the same image becomes
+    // k_x + k_y = 0: k' = (0, 1, 0).
+    ShearedCell cell = cube(20.0);
+    cell.shear_offset = 20.0 - 1e-4;
+    Grains g;
+    g.add(Vec3(10.0, 19.0, 10.0), 1.0);
+    g.add(Vec3(10.0 + 1e-4, 1.0, 10.0), 1.0);  // its image above: (10, 21, 10)
+    g.velocity[0] = Vec3(0.0, 0.05, 0.0);
+    g.velocity[1] = Vec3(0.0, -0.05, 0.0);
+    Simulation s(cfg(), g, cell);
+    StepControl shear_only;
+    shear_only.barostat = false;  // v_shear = 2 gamma_dot Ly = 0.4: offset += 0.04
+    s.step(shear_only);
+    ASSERT_LT(s.cell().shear_offset, 1.0);  // wrapped
+    ASSERT_EQ(s.solver().rows().size(), 1u);
+    EXPECT_EQ(s.solver().rows()[0].image, (ImageShift{-1, 1, 0}));
+    ASSERT_EQ(s.warm_start().size(), 1u);
+    const WarmStartEntry carried = s.warm_start()[0];
+    EXPECT_EQ(carried.image, (ImageShift{0, 1, 0}));
+    EXPECT_EQ(carried.impulse, s.solver().rows()[0].impulse);
+    const Vec3 b = s.cell().branch(s.grains().position[0], s.grains().position[1], carried.image);
+    // The same pair, still in contact (sliding past the moving image shifted
+    // it by 0.035 in x, hence 2.0003); the unrelabelled k = (-1, 1, 0) would
+    // point one box length away.
+    EXPECT_NEAR(b.norm(), 2.0, 1e-3);
 }

@@ -75,6 +75,9 @@ public:
     double total_sweeps() const { return total_sweeps_; }
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
+    // Impulses carried to the next step, labelled for the geometry after this
+    // step's wraps (what the next build matches against).
+    const std::vector<WarmStartEntry>& warm_start() const { return warm_; }
 
     // Timing totals (seconds) of the parts of a step.
     double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
