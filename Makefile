@@ -16,7 +16,7 @@ DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils
 
-.PHONY: all setup sim build-all test test-cpp test-python bench simulate analyse figures paper status clean
+.PHONY: all setup sim build-all test test-cpp test-python soak bench simulate analyse figures paper status clean
 
 all: sim
 
@@ -58,6 +58,12 @@ test-cpp:
 
 test-python:
 	GRANULAR_SMOKE_RESULTS=$(BUILD_DIR)/smoke-results $(PYTHON) -m pytest -q tests/python
+
+# SIGKILL the pipeline at SOAK_KILLS random moments of the smoke profile
+# (tests/fault_soak.py); `make test` runs a short version.
+SOAK_KILLS ?= 20
+soak: sim
+	$(PYTHON) tests/fault_soak.py --binary $(BIN) --kills $(SOAK_KILLS) --work $(BUILD_DIR)/soak
 
 bench: build-all
 	$(BUILD_DIR)/bin/granular-bench
