@@ -55,7 +55,7 @@ KEY_TYPES = {
 # the simulator version is part of every run hash.
 DEFAULT_DT_SCALE = 0.05
 DEFAULT_PREPARATION_TIME = 100.0
-MAX_STRAIN_PER_STEP = 1e-3
+MAX_STRAIN_PER_STEP = 1e-3   # the simulator's kAutoStrainPerStep (sim/include/granular/config_bounds.hpp)
 
 
 class SimConfigError(ValueError):

@@ -8,21 +8,21 @@ using granular::require_finite_csv;
 using granular::require_finite_json;
 
 namespace {
-std::string csv_error(const std::string& text) {
+// The message of the NonFiniteOutput that `check` throws for `text`, or "".
+template <class Check>
+std::string error_of(Check check, const std::string& file_name, const std::string& text) {
     try {
-        require_finite_csv("profile.csv", text);
+        check(file_name, text);
     } catch (const NonFiniteOutput& e) {
         return e.what();
     }
     return "";
 }
+std::string csv_error(const std::string& text) {
+    return error_of(require_finite_csv, "profile.csv", text);
+}
 std::string json_error(const std::string& text) {
-    try {
-        require_finite_json("summary.json", text);
-    } catch (const NonFiniteOutput& e) {
-        return e.what();
-    }
-    return "";
+    return error_of(require_finite_json, "summary.json", text);
 }
 }  // namespace
 
