@@ -16,9 +16,12 @@ crash would.  After each kill it checks every run of the profile:
   * everything else is counted as missing, resumable (checkpoint),
     restartable or incomplete: the next invocation has to deal with it.
 
-The next invocation is the next kill's run.  After the last kill one run
-goes to the end, `pipeline analyse` writes the tables, and they must equal
-the reference's tables (up to the wall_seconds column).
+The next invocation is the next kill's run; each kill comes at a random
+moment of the work still left.  After the last kill of a round one run goes
+to the end, `pipeline analyse` writes the tables, and they must equal the
+reference's tables (up to the wall_seconds column).  Should a run finish
+before its kill, that round is completed and checked the same way and a new
+one starts from nothing, until the requested number of kills has landed.
 
   tests/fault_soak.py --binary build/bin/granular-shear --kills 20 --work build/soak
   (make soak); make test runs a short version on one run set
@@ -42,7 +45,7 @@ import time
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline import cache, runsets  # noqa: E402
+from pipeline import cache, runsets, simconfig  # noqa: E402
 from pipeline.profile import load_profile  # noqa: E402
 
 PROFILE = "smoke"
@@ -202,33 +205,46 @@ def soak(args):
         run_to_end("analyse", reference, binary, args.jobs, log)
         print(f"reference: uninterrupted run in {duration:.1f} s; kills at random moments "
               f"in (0, {max_delay:.1f} s)")
-    results = work / "soak"
     soaked = args.sets or sorted({run.set_name for run in runs})
-    if args.sets:
-        seed_results(results, reference, soaked)
     soaked_runs = [run for run in runs if run.set_name in soaked]
+    total_cost = sum(simconfig.estimated_cost(run.config) for run in soaked_runs)
 
     rng = random.Random(args.seed)
-    kills = 0
-    for attempt in range(1, args.kills + 1):
-        delay = rng.uniform(0.05, max_delay)
-        killed, orphans = kill_at(delay, results, binary, args.jobs, log)
-        counts = check_runs(results, reference, soaked_runs, version)
-        shown = ", ".join(f"{n} {state}" for state, n in sorted(counts.items()))
-        if not killed:
-            print(f"attempt {attempt}: the run finished before {delay:.2f} s; {shown}")
-            break
-        kills += 1
-        print(f"kill {kills} at {delay:.2f} s ({orphans} simulator(s) outlived the group "
-              f"kill and were killed): {shown}; every 'done' run identical to the reference")
-    run_to_end("run", results, binary, args.jobs, log)
-    final = check_runs(results, reference, soaked_runs, version)
-    if final != {cache.DONE: len(soaked_runs)}:
-        raise SoakFailure(f"after the final run: {final}")
-    run_to_end("analyse", results, binary, args.jobs, log)
-    tables = compare_tables(results, reference)
-    print(f"fault soak: {kills} SIGKILLs over {len(soaked_runs)} runs ({', '.join(soaked)}); "
-          f"no run wrongly taken as done; {tables} tables identical to the uninterrupted run's")
+    kills, rounds, tables = 0, 0, 0
+    while kills < args.kills:
+        # One round: the soaked runs from nothing to the final tables.
+        rounds += 1
+        results = work / f"soak{rounds}"
+        if args.sets:
+            seed_results(results, reference, soaked)
+        while kills < args.kills:
+            # A random moment of the work that is left (plus the pipeline's
+            # start-up), so that later kills still land inside the run.
+            left = [run for run in soaked_runs if cache.state_of(
+                cache.run_paths(results, PROFILE, run, version)) != cache.DONE]
+            left_share = sum(simconfig.estimated_cost(run.config) for run in left) / total_cost
+            delay = rng.uniform(0.05, args.startup + max_delay * left_share)
+            killed, orphans = kill_at(delay, results, binary, args.jobs, log)
+            counts = check_runs(results, reference, soaked_runs, version)
+            shown = ", ".join(f"{n} {state}" for state, n in sorted(counts.items()))
+            if not killed:
+                print(f"round {rounds}: the run finished before the kill at {delay:.2f} s; "
+                      f"{shown}")
+                break
+            kills += 1
+            print(f"kill {kills} (round {rounds}) at {delay:.2f} s, {orphans} simulator(s) "
+                  f"outlived the group kill and were killed: {shown}; every 'done' run "
+                  f"identical to the reference")
+        run_to_end("run", results, binary, args.jobs, log)
+        final = check_runs(results, reference, soaked_runs, version)
+        if final != {cache.DONE: len(soaked_runs)}:
+            raise SoakFailure(f"after the final run of round {rounds}: {final}")
+        run_to_end("analyse", results, binary, args.jobs, log)
+        tables = compare_tables(results, reference)
+        print(f"round {rounds}: completed; {tables} tables identical to the uninterrupted run's")
+    print(f"fault soak: {kills} SIGKILLs over {len(soaked_runs)} runs ({', '.join(soaked)}) in "
+          f"{rounds} round(s); no run wrongly taken as done; {tables} tables identical to the "
+          f"uninterrupted run's")
     return kills
 
 
@@ -244,7 +260,10 @@ def main(argv=None):
     parser.add_argument("--sets", action="append",
                         help="soak only these run sets; the others are copied from the reference")
     parser.add_argument("--max-delay", type=float, default=None,
-                        help="latest kill moment in seconds (default: the reference's duration)")
+                        help="duration of the soaked runs in seconds, over which the kill "
+                             "moments are drawn (default: the reference's measured duration)")
+    parser.add_argument("--startup", type=float, default=1.0,
+                        help="seconds the pipeline takes to start its first simulator")
     args = parser.parse_args(argv)
     if args.reference and not args.max_delay:
         parser.error("--reference needs --max-delay")
