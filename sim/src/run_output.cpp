@@ -215,6 +215,7 @@ void write_run_outputs(const std::string& dir, const Simulation& sim, const RunI
     j["git_describe"] = git_describe();
     j["build"] = build_description();
     j["seed"] = sim.config().grains.seed;
+    j["threads"] = sim.solver().threads();
     j["host"] = host_name();
     j["started_at"] = info.started_at;
     j["wall_seconds"] = info.wall_seconds;

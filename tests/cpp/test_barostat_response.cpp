@@ -15,7 +15,8 @@ Config box_config(double pressure, double dt) {
     return parse_config("[grains]\ncount = 4\nradius_min = 1.0\n[contact]\nfriction = 0.3\n"
                         "[drive]\npressure = " + std::to_string(pressure) +
                             "\nshear_rate = 0.01\nstrain = 1\n[numerics]\ndt = " +
-                            std::to_string(dt) + "\ntolerance = 1e-13\nmax_sweeps = 10000\n"
+                            std::to_string(dt) + "\nstopping_rule = \"impulse\"\ntolerance = 1e-13\n"
+                            "max_sweeps = 10000\n"
                             "[output]\nlayers = 1\n",
                         "test");
 }

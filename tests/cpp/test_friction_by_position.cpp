@@ -9,6 +9,7 @@
 
 using namespace granular;
 using granular::testing::cube;
+using granular::testing::impulse_rule;
 
 namespace {
 constexpr double kLower = 0.1, kUpper = 0.7;
@@ -32,7 +33,7 @@ double contact_friction(double y_i, double r_i, double y_j, double r_j, double L
     g.add(Vec3(10.0, y_j, 10.0), r_j);
     CandidatePair pair{0, 1, cell.nearest_image(g.position[0], g.position[1])};
     ContactSolver solver;
-    solver.build(cell, g, {pair}, two_materials(interface_fraction), 0.1, 0.2, {});
+    solver.build(cell, g, {pair}, 1.0, two_materials(interface_fraction), 0.1, 0.2, {});
     return solver.rows().at(0).law.friction;
 }
 }  // namespace
@@ -76,10 +77,10 @@ TEST(FrictionByPosition, SlidingContactUsesItsMaterialsCoefficient) {
         g.velocity[0] = Vec3(20.0, -3.0, 0.0);
         CandidatePair pair{0, 1, ImageShift{}};
         ContactSolver solver;
-        solver.build(cell, g, {pair}, two_materials(0.5), 0.1, 0.2, {});
+        solver.build(cell, g, {pair}, 1.0, two_materials(0.5), 0.1, 0.2, {});
         BarostatState off;
         off.enabled = false;
-        solver.solve(cell, g, off, 0.1, 1e-12, 100);
+        solver.solve(cell, g, off, 0.1, impulse_rule(1e-12, 100));
         const Vec3 R = solver.rows().at(0).impulse;
         return std::hypot(R.x(), R.z()) / R.y();
     };

@@ -25,7 +25,7 @@ TEST(LayerProfile, PhiTauAndSyyColumnsMatchTheHandComputation) {
     // of it in layer 0; impulse on grain 0 (pushed down, dragged in +x).
     ContactSolver solver;
     const ImageShift k{};
-    solver.build(cell, g, {CandidatePair{0, 1, k}}, FrictionField{}, 0.1, 0.2,
+    solver.build(cell, g, {CandidatePair{0, 1, k}}, 1.0, FrictionField{}, 0.1, 0.2,
                  {WarmStartEntry{0, 1, k, Vec3(0.05, -0.3, 0.0)}});
     LayerProfile profile(2);
     // Streaming velocities 0 and 0.2: dv = (0.3, 0.2), (-0.3, -0.4), (0.3, 0).

@@ -16,7 +16,8 @@ class OverlapCorrection : public ::testing::TestWithParam<double> {};
 
 TEST_P(OverlapCorrection, RemovesTheGivenFractionPerStep) {
     const double fraction = GetParam(), delta = 0.1, dt = 0.1;
-    const Config cfg = make_config("[numerics]\ndt = 0.1\ntolerance = 1e-12\nmax_sweeps = 100\n"
+    const Config cfg = make_config("[numerics]\ndt = 0.1\nstopping_rule = \"impulse\"\ntolerance = 1e-12\n"
+                                   "max_sweeps = 100\n"
                                    "overlap_correction = " + std::to_string(fraction) + "\n",
                                    2, 0.5);
     Grains g;

@@ -18,7 +18,7 @@ namespace {
 ContactSolver one_contact(const ShearedCell& cell, const Grains& g, const ImageShift& k,
                           const Vec3& R) {
     ContactSolver solver;
-    solver.build(cell, g, {CandidatePair{0, 1, k}}, FrictionField{}, 0.1, 0.2,
+    solver.build(cell, g, {CandidatePair{0, 1, k}}, 1.0, FrictionField{}, 0.1, 0.2,
                  {WarmStartEntry{0, 1, k, R}});
     return solver;
 }

@@ -31,9 +31,12 @@ BASE = {
     "contact": {"friction": "0.3"},
     "box": {"aspect": "[1.0, 1.0, 1.0]"},
     "drive": {"pressure": "1.0", "inertia": "0.05", "strain": "0.05"},
+    # (numerics.threads is left at its default: a mutation to 1e3 threads
+    # would be valid and only slow the shared machine down.)
     "numerics": {"dt_scale": "0.05", "tolerance": "1e-3", "max_sweeps": "200",
                  "barostat_mass": "0.1", "overlap_correction": "0.2",
-                 "preparation_time": "2.0"},
+                 "preparation_time": "2.0", "stopping_rule": '"stress"',
+                 "stress_tolerance": "1e-3", "penetration_tolerance": "5e-4", "skin": "0.1"},
     "output": {"layers": "4", "sample_strain": "0.01", "checkpoint_seconds": "120"},
 }
 OPTIONAL_KEYS = {

@@ -28,6 +28,7 @@ constexpr double kMaxFriction = 10.0;
 constexpr long long kMinGrains = 2;
 constexpr long long kMaxGrains = 50'000'000;
 constexpr long long kMaxSweeps = 1'000'000;
+constexpr long long kMaxThreads = 1024;
 constexpr long long kMaxLayers = 100'000;
 // A layer profile averages grain centres: with fewer grains than this per
 // layer on average, a short run leaves layers empty (their velocity is
