@@ -23,7 +23,8 @@ std::string packing_text(double friction) {
            "[contact]\nfriction = " +
            std::to_string(friction) +
            "\n[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 10\n"
-           "[numerics]\npreparation_time = 30\n";
+           "[numerics]\npreparation_time = 30\n"
+           "[output]\nlayers = 30\n";  // 250 grains: at most 31 layers (config_bounds.hpp)
 }
 
 // A dense packing sheared to a strain of 0.05, prepared once per friction.
