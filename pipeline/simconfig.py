@@ -10,6 +10,8 @@ the same run hash, and the simulator must receive a float where it wants one.
 FLOAT = "float"
 INT = "int"
 VECTOR3 = "vector3"
+BOOL = "bool"
+STRING = "string"
 
 KEY_TYPES = {
     "grains": {
@@ -37,8 +39,12 @@ KEY_TYPES = {
     "numerics": {
         "dt": FLOAT,
         "dt_scale": FLOAT,
+        "stopping_rule": STRING,
+        "stress_tolerance": FLOAT,
+        "penetration_tolerance": FLOAT,
         "tolerance": FLOAT,
         "max_sweeps": INT,
+        "skin": FLOAT,
         "barostat_mass": FLOAT,
         "overlap_correction": FLOAT,
         "preparation_time": FLOAT,
@@ -47,6 +53,8 @@ KEY_TYPES = {
         "layers": INT,
         "sample_strain": FLOAT,
         "checkpoint_seconds": FLOAT,
+        "snapshot_strain": FLOAT,
+        "contacts": BOOL,
     },
 }
 
@@ -74,6 +82,14 @@ def coerce_value(section, key, value):
         if isinstance(value, bool) or not isinstance(value, int):
             raise SimConfigError(f"{name} must be an integer, got {value!r}")
         return int(value)
+    if kind == BOOL:
+        if not isinstance(value, bool):
+            raise SimConfigError(f"{name} must be true or false, got {value!r}")
+        return value
+    if kind == STRING:
+        if not isinstance(value, str):
+            raise SimConfigError(f"{name} must be a string, got {value!r}")
+        return value
     if kind == FLOAT:
         if not _is_number(value):
             raise SimConfigError(f"{name} must be a number, got {value!r}")

@@ -10,9 +10,9 @@ them running; the soak is made their subreaper to find them), as a machine
 crash would.  After each kill it checks every run of the profile:
 
   * a run the cache takes as done (pipeline/cache.py) must be complete: its
-    folder holds exactly the result files and the manifest, and each file is
-    identical to the uninterrupted reference run's (summary.json up to the
-    wall-clock timings);
+    folder holds the same files as the uninterrupted reference run's, and
+    each is identical to it (summary.json up to the wall-clock timings; the
+    manifest, which records host and times, is left out);
   * everything else is counted as missing, resumable (checkpoint),
     restartable or incomplete: the next invocation has to deal with it.
 
@@ -135,12 +135,14 @@ def check_runs(results, reference, runs, version):
         if state != cache.DONE:
             continue
         name = f"{run.set_name}/{run.label} ({paths.hash})"
-        present = {p.name for p in paths.final.iterdir()}
-        expected = set(cache.RESULT_FILES) | {cache.MANIFEST}
-        if present != expected:
-            raise SoakFailure(f"{name} taken as done with files {sorted(present)}")
+        present = {str(p.relative_to(paths.final)) for p in paths.final.rglob("*")
+                   if p.is_file()}
         ref = cache.run_paths(reference, PROFILE, run, version).final
-        for file_name in cache.RESULT_FILES:
+        expected = {str(p.relative_to(ref)) for p in ref.rglob("*") if p.is_file()}
+        if present != expected:
+            raise SoakFailure(f"{name} taken as done with files {sorted(present)}, "
+                              f"the uninterrupted run has {sorted(expected)}")
+        for file_name in sorted(expected - {cache.MANIFEST}):
             if file_name == "summary.json":
                 same = comparable_summary(paths.final / file_name) == \
                     comparable_summary(ref / file_name)

@@ -77,7 +77,7 @@ std::string simulator_version() {
             "[drive]\ninertia = 1\nstrain = 1\n",
         "defaults");
     uint32_t h = 2166136261u;  // FNV-1a
-    for (unsigned char ch : resolved_toml(reference)) h = (h ^ ch) * 16777619u;
+    for (unsigned char ch : resolved_toml(reference, /*with_writer_keys=*/false)) h = (h ^ ch) * 16777619u;
     char buf[16];
     std::snprintf(buf, sizeof buf, "%08x", h);
     return std::string(GRANULAR_VERSION) + "+d" + buf;
@@ -200,12 +200,14 @@ void write_run_outputs(const std::string& dir, const Simulation& sim, const RunI
         else
             require_finite_csv(name, text);
     }
-    nlohmann::json sizes;
-    for (const auto& [name, text] : files) {
-        write_text((fs::path(dir) / name).string(), text);
-        sizes[name] = text.size();
+    for (const auto& [name, text] : files) write_text((fs::path(dir) / name).string(), text);
+    // Every file of the folder, frames included, as they are now on disk.
+    nlohmann::json sizes = nlohmann::json::object();
+    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+        const std::string name = fs::relative(entry.path(), dir).generic_string();
+        if (entry.is_regular_file() && name != "manifest.json" && name != "checkpoint.bin")
+            sizes[name] = entry.file_size();
     }
-    sizes["config.toml"] = fs::file_size(fs::path(dir) / "config.toml");
     for (const std::string& name : kResultFiles)
         if (!sizes.contains(name)) throw std::logic_error("result file " + name + " not written");
 

@@ -43,6 +43,8 @@ expect_error "radius_min must be > 0" --config "$work/run.toml" --out "$work/out
 expect_error "friction must be in" --config "$work/run.toml" --out "$work/out" --set contact.friction=12
 expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$work/out"
 expect_error "--out is required" --config "$work/run.toml"
+expect_error "snapshot_strain must be >= 0" --config "$work/run.toml" --out "$work/out" --set output.snapshot_strain=-1
+expect_error "contacts must be true or false" --config "$work/run.toml" --out "$work/out" --set output.contacts=1
 expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20 --set output.layers=1
 # values that used to run (or write NaN) are refused with the reason
 expect_error "drive.pressure must be in" --config "$work/run.toml" --out "$work/out" --set drive.pressure=1e300
@@ -55,16 +57,23 @@ expect_error "drive.inertia must be in (0, 1]" --config "$work/run.toml" --out "
 
 # --- reference run, uninterrupted ---
 "$bin" --config "$work/run.toml" --out "$work/ref" --quiet || fail "reference run failed"
-for f in summary.json timeseries.csv profile.csv config.toml manifest.json snapshot.csv; do
+for f in summary.json timeseries.csv profile.csv config.toml manifest.json snapshot.csv \
+         trajectory.xyz grains.pvd frames/grains_000000.vtp; do
   [ -s "$work/ref/$f" ] || fail "missing $f"
 done
+# by default the trajectory holds the final frame only, and no contacts
+[ "$(grep -c 'Lattice=' "$work/ref/trajectory.xyz")" -eq 1 ] || fail "default trajectory is not one frame"
+[ ! -e "$work/ref/contacts.csv" ] || fail "contacts written without output.contacts"
 [ ! -e "$work/ref/checkpoint.bin" ] || fail "checkpoint left in a finished run"
-# the manifest lists every result file with its size
+# the manifest lists every file of the folder (but itself) with its size
 /usr/bin/python3 - "$work/ref" <<'PY' || fail "manifest.json does not match the files"
 import json, os, sys
 folder = sys.argv[1]
 files = json.load(open(os.path.join(folder, "manifest.json")))["files"]
-assert set(files) == {"config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json"}, files
+present = {os.path.relpath(os.path.join(d, f), folder)
+           for d, _, names in os.walk(folder) for f in names} - {"manifest.json"}
+assert set(files) == present, (sorted(files), sorted(present))
+assert {"config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json"} <= present
 for name, size in files.items():
     assert os.path.getsize(os.path.join(folder, name)) == size, name
 PY
@@ -98,4 +107,5 @@ fi
 strip() { grep -v -E '"(wall_seconds|solver_seconds|search_seconds)"' "$1"; }
 diff <(strip "$work/ref/summary.json") <(strip "$work/cut/summary.json") || fail "resumed summary differs"
 cmp -s "$work/ref/profile.csv" "$work/cut/profile.csv" || fail "resumed profile differs"
+cmp -s "$work/ref/trajectory.xyz" "$work/cut/trajectory.xyz" || fail "resumed trajectory differs"
 echo "cli_test: all checks passed"

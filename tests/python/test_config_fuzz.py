@@ -195,7 +195,9 @@ def test_mutated_configs_are_refused_cleanly_or_run_cleanly(tmp_path):
             outcomes["refused by the box check"] += 1
             continue
         assert ran.returncode == 0, f"{what}: exit {ran.returncode}: {ran.stderr}"
-        for path in out.iterdir():
+        # Every text file, frames included; the .vtp frames hold base64 floats
+        # (the same values as trajectory.xyz), which a text search cannot read.
+        for path in (p for p in out.rglob("*") if p.is_file() and p.suffix != ".vtp"):
             found = NONFINITE_TEXT.search(path.read_text())
             assert not found, f"{what}: {path.name} contains {found.group(0)}"
         outcomes["ran"] += 1

@@ -95,11 +95,14 @@ def test_damaged_run_is_not_done_and_is_rerun(tmp_path, finished, fake_binary,
     assert all(cache.state_of(paths_of(results, run)) == cache.DONE for run in RUNS)
 
 
-def test_the_simulator_manifest_lists_the_contract(smoke_results):
-    """The real simulator's manifest names exactly cache.RESULT_FILES, sizes right."""
+def test_the_simulator_manifest_lists_every_file(smoke_results):
+    """The real simulator's manifest names every file of the folder (the
+    contract cache.RESULT_FILES among them, frames too) with its size."""
     folders = [p.parent for p in (smoke_results / "smoke").glob("*/*/manifest.json")]
     assert folders
     for folder in folders:
         listed = json.loads((folder / cache.MANIFEST).read_text())["files"]
-        assert sorted(listed) == sorted(cache.RESULT_FILES)
+        present = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
+        assert set(listed) == present - {cache.MANIFEST}
+        assert set(cache.RESULT_FILES) <= set(listed)
         assert cache.completeness_problem(folder) is None

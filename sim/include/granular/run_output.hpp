@@ -7,7 +7,7 @@
 
 namespace granular {
 
-// The files a finished run holds besides manifest.json, in writing order.
+// The files every finished run holds besides manifest.json (and its frames).
 extern const std::vector<std::string> kResultFiles;
 
 struct RunInfo {
@@ -25,10 +25,11 @@ std::string summary_json(const Simulation& sim, const RunInfo& info);
 void write_timeseries_csv(const std::string& path, const Simulation& sim);
 
 // The result files of a finished run into `dir` (which already holds
-// config.toml): all rendered and checked first (NonFiniteOutput: nothing is
-// written), then written, manifest.json last. The manifest lists every
-// result file with its size in bytes: a folder is complete exactly when its
-// files match that list (pipeline/cache.py).
+// config.toml and the frames): all rendered and checked first
+// (NonFiniteOutput: nothing is written), then written, manifest.json last.
+// The manifest lists every file of the folder (frames too) with its size in
+// bytes: a folder is complete exactly when its files match that list
+// (pipeline/cache.py). The streamed frame files are not part of the check.
 void write_run_outputs(const std::string& dir, const Simulation& sim, const RunInfo& info);
 
 // Version strings baked in at build time.
