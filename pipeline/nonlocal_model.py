@@ -38,6 +38,8 @@ import numpy as np
 from scipy import linalg, optimize, sparse
 from scipy.sparse import linalg as sparse_linalg
 
+from .measured import jsonable, mean_and_err, measured, record
+
 DIAMETER = 2.0              # monodisperse grains of radius 1
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
 DEFAULT_SEED = 20110606     # fixed: the output is reproducible bit for bit
@@ -540,13 +542,6 @@ def _num(x):
     return v
 
 
-def _mean_err(entry):
-    """(mean, err) from {'mean','err'}, a bare number, or junk (NaN, NaN)."""
-    if isinstance(entry, dict):
-        return _num(entry.get("mean")), _num(entry.get("err"))
-    return _num(entry), float("nan")
-
-
 def _stat(nominal, samples, min_valid=10):
     """{'mean': nominal, 'err': half width of the central 68 % of the valid samples}.
 
@@ -569,24 +564,6 @@ def _null_stat():
     return {"mean": None, "err": None}
 
 
-def _clean(obj):
-    """Recursively turn numpy types into Python ones and non-finite floats into None."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return [_clean(v) for v in obj.tolist()]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 def _find_material(materials, friction):
     """The critical.json entry whose friction equals `friction` (numerically)."""
     f = _num(friction)
@@ -602,13 +579,8 @@ def _find_material(materials, friction):
 
 
 def _ratio_stat(a, b):
-    """(a/b) with first-order error from {'mean','err'} pairs; NaNs propagate."""
-    am, ae = a
-    bm, be = b
-    with np.errstate(all="ignore"):
-        r = am / bm if bm != 0 else float("nan")
-        err = abs(r) * math.hypot(ae / am if am else float("nan"), be / bm if bm else float("nan"))
-    return {"mean": r, "err": err}
+    """(a/b) with first-order error from (mean, err) pairs; NaNs propagate."""
+    return record(measured(*a) / measured(*b)) if b[0] != 0 else {"mean": None, "err": None}
 
 
 def _parse_system(name, spec, materials):
@@ -638,7 +610,7 @@ def _parse_system(name, spec, materials):
     mats = {}
     for side, f in (("lo", f_lo), ("up", f_up)):
         entry = _find_material(materials, f)
-        m, e = _mean_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
+        m, e = mean_and_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
         if not math.isfinite(f):
             sysd["problems"].append(f"friction_{'lower' if side == 'lo' else 'upper'} missing")
         elif entry is None:
@@ -649,14 +621,14 @@ def _parse_system(name, spec, materials):
             sysd["notes"].append(f"mu_crit error of friction {f:g} unknown: treated as exact")
             e = 0.0
         mats[side] = (f, m, e)
-    mu_eff = _mean_err(spec.get("mu_eff"))
+    mu_eff = mean_and_err(spec.get("mu_eff"))
     if not math.isfinite(mu_eff[0]):
         sysd["notes"].append("measured mu_eff missing")
     fit = spec.get("fit") if isinstance(spec.get("fit"), dict) else {}
-    k_lo, k_up = _mean_err(fit.get("k_lo")), _mean_err(fit.get("k_up"))
-    ratio = _mean_err(fit.get("A_lo_over_A_up"))
+    k_lo, k_up = mean_and_err(fit.get("k_lo")), mean_and_err(fit.get("k_up"))
+    ratio = mean_and_err(fit.get("A_lo_over_A_up"))
     if not math.isfinite(ratio[0]):
-        ratio = tuple(_ratio_stat(_mean_err(fit.get("A_lo")), _mean_err(fit.get("A_up"))).values())
+        ratio = mean_and_err(_ratio_stat(mean_and_err(fit.get("A_lo")), mean_and_err(fit.get("A_up"))))
     sysd.update(f_lo=mats["lo"][0], f_up=mats["up"][0],
                 mu_lo=mats["lo"][1:], mu_up=mats["up"][1:],
                 Ly=Ly, y_int=frac * Ly if math.isfinite(frac) else float("nan"),
@@ -747,14 +719,13 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
     alone (exact inversion) and on all systems with a measured mu_eff (least
     squares weighted by the mu_eff errors).  Errors come from ``n_samples``
     Gaussian draws of every mu_crit (one draw per material, shared by the systems
-    that use it) and every measured mu_eff.  Never raises on bad data: unusable
-    entries are None and a "notes" string says why.  The result is plain JSON.
+    that use it) and every measured mu_eff.  Data the model cannot use (a
+    missing material, mu_eff outside the model's window) give None entries and
+    a "notes" string says why; anything else that fails raises.  The result is
+    plain JSON.
     """
     notes_top = []
-    try:
-        materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
-    except AttributeError:
-        materials = {}
+    materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
     if not materials:
         notes_top.append("critical.json has no materials")
     if not isinstance(systems, dict):
@@ -778,7 +749,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
         s = parsed[calibrate_on]
         try:
             ell_one = calibrate_ell(s["mu_eff"][0], s["mu_lo"][0], s["mu_up"][0], s["y_int"], s["Ly"])
-        except (CalibrationError, ValueError) as exc:
+        except CalibrationError as exc:      # a data condition, not a bug
             cal_notes.append(f"nominal calibration failed: {exc}")
         smp = samples[calibrate_on]
         ell_one_s = _calibrate_vec(smp["mu_eff"], smp["mu_lo"], smp["mu_up"], s["y_int"], s["Ly"])
@@ -841,7 +812,8 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
                               "k_up": dict(zip(("mean", "err"), s["k_up"])),
                               "A_lo_over_A_up": dict(zip(("mean", "err"), s["ratio"]))},
                  "lever_rule_mu_eff": _null_stat(),
-                 "mu_eff_window": {"lower": None, "upper": None}}
+                 "mu_eff_window": {"lower": None, "upper": None},
+                 "strain_fraction_lower": None}
         pf = {"k_ratio_model": _null_stat(), "k_ratio_measured": _null_stat(), "notes": ""}
         blank = _prediction_entry(s, float("nan"), None, None)
         entry[f"prediction_{tag}"] = blank
@@ -869,10 +841,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
             # predictions
             for key, ell_nom, ell_s in ((f"prediction_{tag}", ell_one, ell_one_s),
                                         ("prediction_calib_all", ell_all, ell_all_s)):
-                try:
-                    entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
-                except (ValueError, ArithmeticError) as exc:   # never let odd data escape
-                    notes.append(f"{key} failed: {exc}")
+                entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
             # parameter-free wavenumber ratio
             with np.errstate(all="ignore"):
                 kr = np.sqrt(np.abs((smp["mu_eff"] - smp["mu_lo"]) / (smp["mu_up"] - smp["mu_eff"])))
@@ -904,7 +873,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
         "parameter_free": param_free,
         "notes": "; ".join(notes_top),
     }
-    return _clean(result)
+    return jsonable(result)
 
 
 # ---------------------------------------------------------------------------
