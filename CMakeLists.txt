@@ -40,6 +40,7 @@ target_compile_options(granular_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 add_library(granular
   sim/src/config.cpp
   sim/src/contact_solver.cpp
+  sim/src/finite_output.cpp
   sim/src/neighbor_search.cpp
   sim/src/observables.cpp
   sim/src/preparation.cpp
@@ -87,7 +88,13 @@ if(GRANULAR_TESTS)
     tests/cpp/test_periodic_images.cpp
     tests/cpp/test_conservation.cpp
     tests/cpp/test_barostat.cpp
+    tests/cpp/test_barostat_response.cpp
+    tests/cpp/test_friction_by_position.cpp
+    tests/cpp/test_layer_profile.cpp
+    tests/cpp/test_overlap_correction.cpp
+    tests/cpp/test_stress_tensor.cpp
     tests/cpp/test_config.cpp
+    tests/cpp/test_finite_output.cpp
     tests/cpp/test_observables.cpp
     tests/cpp/test_sheared_packing.cpp
     tests/cpp/test_solver_engine.cpp)

@@ -111,5 +111,6 @@ def failure_reason(paths, returncode, ended_how=""):
         detail = last_log_line(paths.log_file)
         text = f"exit status {returncode}" + (f": {detail}" if detail else "")
     else:
-        text = f"exit status 0 but no {paths.final.name}/summary.json"
+        problem = cache.completeness_problem(paths.final)
+        text = f"exit status 0 but {paths.final.name} is not complete: {problem}"
     return f"{ended_how}: {text}" if ended_how else text

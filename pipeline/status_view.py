@@ -41,6 +41,8 @@ def describe(paths, state, slurm_task):
     note = cache.STATE_REASONS[state]
     if state == cache.DONE:
         return state, note
+    if state == cache.INCOMPLETE:
+        note += f": {cache.completeness_problem(paths.final)}"
     if slurm_task is not None:
         task, slurm_state, node = slurm_task
         phase = slurm_queue.phase(slurm_state) if slurm_state != "FORGOTTEN" else ENDED

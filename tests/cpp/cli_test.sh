@@ -45,7 +45,13 @@ expect_error "malformed TOML" --config <(printf '[grains\ncount=3\n') --out "$wo
 expect_error "--out is required" --config "$work/run.toml"
 expect_error "snapshot_strain must be >= 0" --config "$work/run.toml" --out "$work/out" --set output.snapshot_strain=-1
 expect_error "contacts must be true or false" --config "$work/run.toml" --out "$work/out" --set output.contacts=1
-expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20
+expect_error "box too small" --config "$work/run.toml" --out "$work/out" --set grains.count=20 --set output.layers=1
+# values that used to run (or write NaN) are refused with the reason
+expect_error "drive.pressure must be in" --config "$work/run.toml" --out "$work/out" --set drive.pressure=1e300
+expect_error "would take about" --config "$work/run.toml" --out "$work/out" --set numerics.dt=1e-300
+expect_error "drive.inertia must be in (0, 1]" --config "$work/run.toml" --out "$work/out" --set drive.inertia=2
+# the work estimate is shown before a run
+"$bin" --config "$work/run.toml" --print-config | grep -q "^# estimated steps: [0-9]" || fail "--print-config has no estimate"
 "$bin" --version | grep -q "granular-shear" || fail "--version"
 "$bin" --help | grep -q -- "--resume" || fail "--help"
 
@@ -59,6 +65,18 @@ done
 [ "$(grep -c 'Lattice=' "$work/ref/trajectory.xyz")" -eq 1 ] || fail "default trajectory is not one frame"
 [ ! -e "$work/ref/contacts.csv" ] || fail "contacts written without output.contacts"
 [ ! -e "$work/ref/checkpoint.bin" ] || fail "checkpoint left in a finished run"
+# the manifest lists every file of the folder (but itself) with its size
+/usr/bin/python3 - "$work/ref" <<'PY' || fail "manifest.json does not match the files"
+import json, os, sys
+folder = sys.argv[1]
+files = json.load(open(os.path.join(folder, "manifest.json")))["files"]
+present = {os.path.relpath(os.path.join(d, f), folder)
+           for d, _, names in os.walk(folder) for f in names} - {"manifest.json"}
+assert set(files) == present, (sorted(files), sorted(present))
+assert {"config.toml", "timeseries.csv", "profile.csv", "snapshot.csv", "summary.json"} <= present
+for name, size in files.items():
+    assert os.path.getsize(os.path.join(folder, name)) == size, name
+PY
 # refuses to overwrite a finished run
 "$bin" --config "$work/run.toml" --out "$work/ref" --quiet 2>/dev/null && fail "overwrote a finished run"
 

@@ -86,6 +86,14 @@ struct Config {
     double inertia() const;         // I from gamma_dot
     double time_step() const;       // resolved dt
     double transient_strain() const;
+
+    // Work estimate: steps of the preparation (preparation_time t0 / dt) and
+    // of the shear (strain / (gamma_dot dt)). Exact up to the last step.
+    struct StepEstimate {
+        double preparation = 0.0, shear = 0.0;
+        double total() const { return preparation + shear; }
+    };
+    StepEstimate estimated_steps() const;
 };
 
 // Parse a TOML document (the text of a file) with "section.key=value"
@@ -100,5 +108,8 @@ Config load_config_file(const std::string& path,
 // text the version fingerprint hashes: which files a run writes changes no
 // result, so a writer default must not invalidate cached runs.
 std::string resolved_toml(const Config& config, bool with_writer_keys = true);
+
+// One comment line with the work estimate (printed by --print-config).
+std::string work_estimate_line(const Config& config);
 
 }  // namespace granular

@@ -75,6 +75,9 @@ public:
     double total_sweeps() const { return total_sweeps_; }
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
+    // Impulses carried to the next step, labelled for the geometry after this
+    // step's wraps (what the next build matches against).
+    const std::vector<WarmStartEntry>& warm_start() const { return warm_; }
     const VerletList& pair_list() const { return verlet_; }
     // Gap below which the last step made a contact row (its margin).
     double last_gap_cutoff() const { return last_gap_cutoff_; }
