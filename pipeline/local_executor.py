@@ -13,6 +13,7 @@ Popen returns, and `close` (run however the batch ends, exceptions
 included) signals and reaps whatever is still alive: no simulator outlives
 the batch.
 """
+import ctypes
 import signal
 import subprocess
 import time
@@ -21,6 +22,19 @@ from . import attempt
 from .executor import ENDED, QUEUED, RUNNING, Executor, TaskStatus
 
 INTERRUPT_GRACE_SECONDS = 120.0  # time given to a simulator to write its checkpoint
+
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _stop_with_parent():
+    """In the child, before exec: SIGTERM it when the pipeline dies, however
+    it dies (SIGKILL included). The simulator then checkpoints and exits
+    instead of running on unwatched; on systems without prctl it runs on."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
+    except (OSError, AttributeError):
+        pass
 
 
 class _Child:
@@ -69,7 +83,8 @@ class LocalExecutor(Executor):
         try:
             attempt.write_header(log, line)
             process = self.popen(line, stdout=log, stderr=subprocess.STDOUT,
-                                 stdin=subprocess.DEVNULL, start_new_session=True)
+                                 stdin=subprocess.DEVNULL, start_new_session=True,
+                                 preexec_fn=_stop_with_parent)
         except OSError as error:
             log.write(f"cannot start the simulator: {error}\n")
             log.close()

@@ -122,3 +122,25 @@ def test_exception_in_the_batch_stops_and_reaps_the_children(tmp_path, fake_bina
         batch(LocalExecutor(fake_binary, 3, popen=popen), tmp_path)
     assert len(popen.processes) == 3 and all(p.returncode is not None for p in popen.processes)
     assert simulators_writing_to(tmp_path) == []
+
+
+def test_sigkill_of_the_pipeline_still_stops_its_simulators(tmp_path, fake_binary):
+    # SIGKILL cannot be caught: the children are asked (PR_SET_PDEATHSIG) to
+    # get SIGTERM from the kernel when the pipeline dies.
+    results = tmp_path / "results"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "systems",
+         "--binary", str(fake_binary), "--results", str(results), "--jobs", "3"],
+        cwd=REPO_ROOT, env=dict(os.environ, FAKE_GS_SLEEP="5"),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 30
+    while len(simulators_writing_to(results)) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(simulators_writing_to(results)) >= 3, "the simulators never started"
+    process.kill()
+    process.wait()
+    # Left alone, each would sleep on for well over a minute.
+    deadline = time.monotonic() + 10
+    while simulators_writing_to(results) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert simulators_writing_to(results) == []
