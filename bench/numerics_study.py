@@ -178,6 +178,8 @@ def plot_time_step(out, plots):
                             yerr=[p[1][key]["err"] for p in pts], marker=marker, capsize=3,
                             label=f"I = {inertia:g}")
             ax.set_xscale("log")
+            ax.set_xticks(DT_SCALES, [f"{dt:g}" for dt in DT_SCALES])
+            ax.minorticks_off()
             ax.set_xlabel(r"$\Delta t / t_0$")
             ax.set_ylabel(label)
     axes[0].legend()

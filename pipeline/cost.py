@@ -2,9 +2,12 @@
 
 The rate is measured where it can be: the median wall seconds per estimated
 grain-step of the profile's finished runs.  Without finished runs it is
-DEFAULT_SECONDS_PER_GRAIN_STEP, from BENCHMARKS.md: 43 steps/s for 2000
-grains at the default tolerance 1e-3 on one core of the project's 2-core
-machine, i.e. 1/(43 x 2000) = 1.2e-5 s.
+DEFAULT_SECONDS_PER_GRAIN_STEP, from BENCHMARKS.md (`make bench`, simulator
+0.3, default numerics, one thread, I = 5e-3): 18.2 s per unit strain at
+4000 steps per unit strain for 1000 grains (4.6e-6 s) and 150 s for 5000
+grains (7.5e-6 s); 6e-6 s in between. Quasi-static runs need fewer sweeps
+per step (8 at I = 5e-4 against 51 at 5e-3), so this errs on the long side
+there.
 
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and
@@ -18,7 +21,7 @@ import statistics
 
 from . import simconfig
 
-DEFAULT_SECONDS_PER_GRAIN_STEP = 1.2e-5
+DEFAULT_SECONDS_PER_GRAIN_STEP = 6e-6
 TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
