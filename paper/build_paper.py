@@ -52,7 +52,11 @@ def check_log(log: Path) -> list[str]:
     return problems
 
 
-def run_latexmk(tex: Path, build: Path) -> int:
+LABELS_UNSETTLED = "LaTeX Warning: Label(s) may have changed"
+EXTRA_LATEX_RUNS = 2   # when latexmk stops with labels still moving (a float flips page)
+
+
+def run_latexmk(tex: Path, build: Path, force: bool = False) -> int:
     build = build.resolve()
     inputs = [str(build), str(tex.resolve().parent), str(PAPER_DIR)]
     env = dict(os.environ)
@@ -61,6 +65,8 @@ def run_latexmk(tex: Path, build: Path) -> int:
     env["max_print_line"] = "100000"   # unwrapped log lines for check_log
     cmd = ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error",
            "-file-line-error", f"-outdir={build}", str(tex.resolve())]
+    if force:
+        cmd.insert(1, "-g")
     with open(build / "latexmk.out", "w") as out:
         proc = subprocess.run(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
     if proc.returncode != 0:
@@ -93,6 +99,15 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     log = args.build / (own.tex.stem + ".log")
     problems = check_log(log)
+    # latexmk can stop while labels still move (a float that changes page
+    # between two runs changes the page numbers); a few more forced runs let
+    # them settle. Any other problem is reported at once.
+    for _ in range(EXTRA_LATEX_RUNS):
+        if not problems or any(p != LABELS_UNSETTLED for p in problems):
+            break
+        if run_latexmk(own.tex, args.build, force=True) != 0:
+            return 1
+        problems = check_log(log)
     if problems:
         print("build_paper: the LaTeX log reports problems:", file=sys.stderr)
         for p in sorted(set(problems)):
