@@ -1,5 +1,7 @@
 #include "granular/trajectory_writer.hpp"
 
+#include "granular/finite_output.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <istream>
@@ -119,7 +121,28 @@ std::string TrajectoryWriter::frame_file(const char* kind) const {
     return name;
 }
 
+// Frames are streamed, not rendered whole like the result files, so their
+// numbers are checked at the source before any of the frame is written.
+static void require_finite_frame(const Simulation& sim, long long frame) {
+    const Grains& g = sim.grains();
+    auto finite = [](const Vec3& v) { return v.allFinite(); };
+    for (std::size_t i = 0; i < g.size(); ++i)
+        if (!finite(g.position[i]) || !finite(g.velocity[i]) || !finite(g.spin[i]))
+            throw NonFiniteOutput("frame " + std::to_string(frame) + ": grain " +
+                                  std::to_string(i) + " has a non-finite position, velocity "
+                                  "or spin; nothing of this frame was written");
+    for (const ContactRow& c : sim.solver().rows())
+        if (!finite(c.impulse))
+            throw NonFiniteOutput("frame " + std::to_string(frame) + ": contact " +
+                                  std::to_string(c.i) + "-" + std::to_string(c.j) +
+                                  " has a non-finite force; nothing of this frame was written");
+    const ShearedCell& cell = sim.cell();
+    if (!std::isfinite(cell.Ly) || !std::isfinite(cell.shear_offset))
+        throw NonFiniteOutput("frame " + std::to_string(frame) + ": the cell is not finite");
+}
+
 void TrajectoryWriter::write_frame(const Simulation& sim) {
+    require_finite_frame(sim, static_cast<long long>(state_.frames));
     write_xyz(sim);
     const std::string grains_vtp = frame_file("grains");
     write_grains_vtp(sim, grains_vtp);
