@@ -59,6 +59,21 @@ def batch(executor, results):
                             status=StatusLine(stream=open(os.devnull, "w")), poll_interval=0.05)
 
 
+def start_pipeline_with_three_simulators(results, fake_binary, sleep_per_sample):
+    """`pipeline run` of the smoke systems in the background, once its three
+    (fake) simulators are running."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "systems",
+         "--binary", str(fake_binary), "--results", str(results), "--jobs", "3"],
+        cwd=REPO_ROOT, env=dict(os.environ, FAKE_GS_SLEEP=sleep_per_sample),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while len(simulators_writing_to(results)) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(simulators_writing_to(results)) >= 3, "the simulators never started"
+    return process
+
+
 @pytest.fixture
 def slow_fake(monkeypatch):
     monkeypatch.setenv("FAKE_GS_SLEEP", "0.2")
@@ -66,15 +81,7 @@ def slow_fake(monkeypatch):
 
 def test_sigterm_stops_and_reaps_every_child(tmp_path, fake_binary):
     results = tmp_path / "results"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "systems",
-         "--binary", str(fake_binary), "--results", str(results), "--jobs", "3"],
-        cwd=REPO_ROOT, env=dict(os.environ, FAKE_GS_SLEEP="0.2"),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 30
-    while len(simulators_writing_to(results)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert len(simulators_writing_to(results)) >= 3, "the simulators never started"
+    process = start_pipeline_with_three_simulators(results, fake_binary, "0.2")
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
@@ -128,15 +135,7 @@ def test_sigkill_of_the_pipeline_still_stops_its_simulators(tmp_path, fake_binar
     # SIGKILL cannot be caught: the children are asked (PR_SET_PDEATHSIG) to
     # get SIGTERM from the kernel when the pipeline dies.
     results = tmp_path / "results"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "systems",
-         "--binary", str(fake_binary), "--results", str(results), "--jobs", "3"],
-        cwd=REPO_ROOT, env=dict(os.environ, FAKE_GS_SLEEP="5"),
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 30
-    while len(simulators_writing_to(results)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert len(simulators_writing_to(results)) >= 3, "the simulators never started"
+    process = start_pipeline_with_three_simulators(results, fake_binary, "5")
     process.kill()
     process.wait()
     # Left alone, each would sleep on for well over a minute.
