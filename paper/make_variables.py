@@ -120,7 +120,9 @@ MODEL_FIELDS = {
     "ModelLeverMuEff": "lever_rule_mu_eff", "ModelWindowUpper": "mu_eff_window/upper",
     "StrainFractionLower": "strain_fraction_lower",
 }
-CONFIG_MACROS = ("numerics.dt", "numerics.dt_scale", "numerics.tolerance",
+CONFIG_MACROS = ("numerics.dt", "numerics.dt_scale", "numerics.stopping_rule",
+                 "numerics.stress_tolerance", "numerics.penetration_tolerance",
+                 "numerics.tolerance",
                  "numerics.max_sweeps", "numerics.barostat_mass",
                  "numerics.overlap_correction", "numerics.preparation_time",
                  "output.layers", "output.sample_strain", "drive.pressure")
@@ -148,8 +150,14 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
     config = at(values, "runs", "config_values")
     for key in CONFIG_MACROS:
         vals = config.get(key, [])
-        body = (NA if not vals else value_tex(vals[0]) if len(vals) == 1
-                else math_or_text(fmt_value(min(vals)) + r"\ldots " + fmt_value(max(vals))))
+        if not vals:
+            body = NA
+        elif len(vals) == 1:
+            body = value_tex(vals[0])
+        elif all(isinstance(v, str) for v in vals):
+            body = ", ".join(vals)
+        else:
+            body = math_or_text(fmt_value(min(vals)) + r"\ldots " + fmt_value(max(vals)))
         out.add(macro_name(key.split("."), prefix="Cfg"), body)
     for key, row in comparison_rows.items():
         base = macro_name((key,), prefix="Cmp")
