@@ -106,7 +106,10 @@ def plot(ctx: Context, out_dir):
     # panel widths in proportion to their x ranges (the cut also has a colour bar)
     net_share = (1.0 + 2 * NET_PAD) / ((xlim[1] - xlim[0]) / Lx * 1.3 + 1.0 + 2 * NET_PAD)
     fig = new_figure(height_ratio=(1 - net_share) * min(max(aspect * 0.86, 0.7), 1.6), width=6.8)
-    ax, ax_net = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1 - net_share, net_share]})
+    # wspace: room for the colour bar label, so that it does not read as the
+    # force panel's axis label
+    ax, ax_net = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1 - net_share, net_share],
+                                                 "wspace": 0.12})
     norm = Normalize(-1.0, 1.0)
     cmap = "coolwarm"
 
