@@ -122,9 +122,13 @@ def test_smoke_profile_through_slurm_matches_the_local_run(slurm_cluster, smoke_
     assert (results / "smoke" / "tables" / "critical.json").is_file()
 
 
+SHEAR_STRAIN = 20
+
+
 def test_cancelled_task_resumes_from_its_checkpoint(slurm_cluster, tmp_path, smoke_copy):
-    # Longer two-material runs, so that one can be cancelled mid-shear.
-    profile = smoke_copy(("strain = 0.3\naspect", "strain = 1.5\naspect"))
+    # Longer two-material runs, so that one can be cancelled mid-shear
+    # (simulator 0.3 runs the smoke systems at about a strain per second).
+    profile = smoke_copy(("strain = 0.3\naspect", f"strain = {SHEAR_STRAIN}\naspect"))
     results = tmp_path / "results"
     submitted = slurm_run(REAL_BINARY, results, "--only", "systems", profile=profile)
     assert submitted.returncode == 0, submitted.stderr
@@ -133,9 +137,13 @@ def test_cancelled_task_resumes_from_its_checkpoint(slurm_cluster, tmp_path, smo
     logs = [results / "smoke" / "systems" / f"{digest}.log" for digest in hashes]
 
     def shearing_log():
+        """A log whose run is past strain 0.1 and not yet near its end."""
         for log in logs:
-            if log.is_file() and re.search(r"strain 0\.[1-9]", log.read_text()):
-                return log
+            if not log.is_file():
+                continue
+            for done, total in re.findall(r"strain ([0-9.]+) / ([0-9.]+)", log.read_text()):
+                if 0.1 <= float(done) <= 0.6 * float(total):
+                    return log
         return None
     log = wait_for(shearing_log, 240, "a Slurm task to start shearing")
     digest = log.stem
