@@ -358,6 +358,10 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
         r.number("output", "snapshot_strain").value_or(c.output.snapshot_strain);
     require(c.output.snapshot_strain >= 0.0, r,
             "output.snapshot_strain must be >= 0 (0: final frame only)");
+    require(c.output.snapshot_strain == 0.0 ||
+                c.drive.strain / c.output.snapshot_strain <= bounds::kMaxFrames, r,
+            "output.snapshot_strain gives more than " + std::to_string(static_cast<long long>(
+                bounds::kMaxFrames)) + " frames over drive.strain");
     c.output.contacts = r.boolean("output", "contacts").value_or(c.output.contacts);
 
     // Last, when every input is known to be sane: the work it implies.

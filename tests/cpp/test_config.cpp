@@ -129,6 +129,7 @@ TEST(Config, RefusesValuesOutsideTheSanityBoundsWithTheReason) {
         {"output.layers=51", "output.layers must be in [1, 50]"},
         {"output.sample_strain=9", "at least 2 x output.sample_strain"},
         {"output.sample_strain=1e-6", "samples, above 1e+06"},
+        {"output.snapshot_strain=1e-7", "more than 100000 frames"},
     };
     for (const auto& [set, reason] : cases) {
         const std::string msg = error_of(v, {set});

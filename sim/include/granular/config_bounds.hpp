@@ -46,6 +46,9 @@ constexpr double kMaxDtScale = 1.0;
 
 // Samples: every sample is a row of timeseries.csv kept in memory.
 constexpr double kMaxSamples = 1e6;
+// Trajectory frames a run may write (drive.strain / output.snapshot_strain):
+// at N = 5000 a frame with contacts is ~2.8 MB.
+constexpr double kMaxFrames = 1e5;
 // An error bar needs at least two samples after the transient.
 constexpr int kMinSteadySamples = 2;
 
