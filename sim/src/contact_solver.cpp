@@ -28,6 +28,17 @@ inline Vec3 relative_velocity(const ContactRow& c, const Vec3* v, const Vec3* w,
     return u;
 }
 
+// Apply an impulse change of a contact to both grains (equal and opposite).
+template <class Lever>
+inline void apply_impulse(const ContactRow& c, const Vec3& dr, Vec3* v, Vec3* w,
+                          const Lever& gi, const Lever& gj) {
+    v[c.i] += gi.inv_mass * dr;
+    v[c.j] -= gj.inv_mass * dr;
+    const Vec3 torque_dir = c.normal.cross(dr);
+    w[c.i] -= gi.spin_gain * torque_dir;
+    w[c.j] -= gj.spin_gain * torque_dir;
+}
+
 }  // namespace
 
 void ContactSolver::SweepSums::add(const SweepSums& o) {
@@ -130,11 +141,7 @@ ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward,
         const Vec3 r_new = c.law.update(c.impulse, u, n, c.gap_rate);
         const Vec3 dr = r_new - c.impulse;
         c.impulse = r_new;
-        v[c.i] += gi.inv_mass * dr;
-        v[c.j] -= gj.inv_mass * dr;
-        const Vec3 torque_dir = n.cross(dr);
-        w[c.i] -= gi.spin_gain * torque_dir;
-        w[c.j] -= gj.spin_gain * torque_dir;
+        apply_impulse(c, dr, v, w, gi, gj);
         sums.d_syy += dr.y() * c.branch_y;
         sums.d_sxy += dr.x() * c.branch_y;
         sums.abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
@@ -175,13 +182,8 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
         if (c.impulse.isZero(0.0)) continue;
-        const GrainLever& gi = lever_[c.i];
-        const GrainLever& gj = lever_[c.j];
-        grains.velocity[c.i] += gi.inv_mass * c.impulse;
-        grains.velocity[c.j] -= gj.inv_mass * c.impulse;
-        const Vec3 torque_dir = c.normal.cross(c.impulse);
-        grains.spin[c.i] -= gi.spin_gain * torque_dir;
-        grains.spin[c.j] -= gj.spin_gain * torque_dir;
+        apply_impulse(c, c.impulse, grains.velocity.data(), grains.spin.data(), lever_[c.i],
+                      lever_[c.j]);
         cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
         syy += c.impulse.y() * c.branch_y;
     }
@@ -268,13 +270,9 @@ double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains
     const double dilation_rate = cell.Ly_rate / cell.Ly;
     double largest_change = 0.0, largest_impulse = 0.0;
     for (const ContactRow& c : rows_) {
-        const Vec3& n = c.normal;
-        Vec3 u = grains.velocity[c.i] - grains.velocity[c.j];
-        u.x() -= c.image_vx;
-        u.y() += dilation_rate * c.branch_y;
-        u -= (grains.radius[c.i] * grains.spin[c.i] + grains.radius[c.j] * grains.spin[c.j])
-                 .cross(n);
-        const Vec3 r = c.law.update(c.impulse, u, n, c.gap_rate);
+        const Vec3 u = relative_velocity(c, grains.velocity.data(), grains.spin.data(),
+                                         lever_[c.i], lever_[c.j], dilation_rate);
+        const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
         largest_change = std::max(largest_change, (r - c.impulse).norm());
         largest_impulse = std::max(largest_impulse, c.impulse.norm());
     }
