@@ -115,7 +115,11 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     }
     schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_);
     rows_.resize(scratch_.size());
-    for (std::size_t k = 0; k < order_.size(); ++k) rows_[k] = scratch_[order_[k]];
+    row_of_made_.resize(scratch_.size());
+    for (std::size_t k = 0; k < order_.size(); ++k) {
+        rows_[k] = scratch_[order_[k]];
+        row_of_made_[order_[k]] = static_cast<int>(k);
+    }
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);
 }
@@ -280,12 +284,25 @@ double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains
 }
 
 void ContactSolver::export_warm_start(std::vector<WarmStartEntry>& out) const {
+    // The rows were made in the order of the candidate pairs, sorted by
+    // (i, j) with one image per pair, so reading them back in that order
+    // gives the sorted list without a sort; the order is checked, and a
+    // caller that broke it still gets a sorted list.
     out.clear();
-    for (const ContactRow& c : rows_)
-        if (!c.impulse.isZero(0.0)) out.push_back({c.i, c.j, c.image, c.impulse});
-    std::sort(out.begin(), out.end(), [](const WarmStartEntry& a, const WarmStartEntry& b) {
-        return contact_key_less(a.i, a.j, a.image, b.i, b.j, b.image);
-    });
+    bool sorted = true;
+    for (int made : row_of_made_) {
+        const ContactRow& c = rows_[made];
+        if (c.impulse.isZero(0.0)) continue;
+        if (!out.empty()) {
+            const WarmStartEntry& last = out.back();
+            sorted = sorted && contact_key_less(last.i, last.j, last.image, c.i, c.j, c.image);
+        }
+        out.push_back({c.i, c.j, c.image, c.impulse});
+    }
+    if (!sorted)
+        std::sort(out.begin(), out.end(), [](const WarmStartEntry& a, const WarmStartEntry& b) {
+            return contact_key_less(a.i, a.j, a.image, b.i, b.j, b.image);
+        });
 }
 
 int ContactSolver::active_contacts() const {

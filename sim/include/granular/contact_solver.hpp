@@ -152,6 +152,8 @@ private:
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
+    // Row index of the k-th row made (the inverse of order_): the pair order.
+    std::vector<int> row_of_made_;
     std::vector<int32_t> row_i_, row_j_;
     int threads_ = 1;
 };
