@@ -180,7 +180,7 @@ def _make_executor(args, profile, runs, version):
     if args.executor == "local":
         return LocalExecutor(args.binary, args.jobs, args.threads)
     finished = status_view.finished_runs(profile, runs, version, args.results)
-    rate, _ = cost.rate_and_source(finished)
+    rate = cost.RateModel(finished)
     options = SlurmOptions(partition=args.partition, account=args.account, time=args.time,
                            mem=args.mem, threads=args.threads or 1, sbatch_args=args.sbatch_arg)
     return SlurmExecutor(args.binary, _profile_dir(args, profile), options, rate)
@@ -207,7 +207,7 @@ def command_cancel(args, profile, runs, version):
     # `run --wait` holds the lock.
     try:
         executor = SlurmExecutor(args.binary, _profile_dir(args, profile), SlurmOptions(),
-                                 cost.DEFAULT_SECONDS_PER_GRAIN_STEP)
+                                 cost.RateModel())
         tasks = executor.cancel([cache.run_hash(run.config, version) for run in runs])
     except (SlurmError, ValueError) as error:
         _error(str(error))

@@ -1,13 +1,27 @@
 """From estimated work (grain-steps) to hours: the CPU estimate and Slurm requests.
 
-The rate is measured where it can be: the median wall seconds per estimated
-grain-step of the profile's finished runs.  Without finished runs it is
-DEFAULT_SECONDS_PER_GRAIN_STEP, from BENCHMARKS.md (`make bench`, simulator
-0.3, default numerics, one thread, I = 5e-3): 18.2 s per unit strain at
-4000 steps per unit strain for 1000 grains (4.6e-6 s) and 150 s for 5000
-grains (7.5e-6 s); 6e-6 s in between. Quasi-static runs need fewer sweeps
-per step (8 at I = 5e-4 against 51 at 5e-3), so this errs on the long side
-there.
+The cost of a grain-step is not one number: it is set by the Gauss–Seidel
+sweeps per step, which grow with the inertia number I (quasi-static steps
+start close to the last step's solution). `RateModel` gives the seconds per
+grain-step of each run:
+
+- from the profile's finished runs where there are any: the rate of the
+  finished run nearest in log I (of the same set if the set has one), moved
+  to the run's own I along the shape of DEFAULT_RATE_BY_INERTIA;
+- otherwise from DEFAULT_RATE_BY_INERTIA itself, interpolated in log-log and
+  held constant beyond its ends.
+
+DEFAULT_RATE_BY_INERTIA was measured on this 2-core machine (2026-12-18, one
+simulator per core, simulator 0.3): wall seconds per estimated grain-step
+of the quick profile's 44 runs (impulse rule at 3e-3; 1.4e-6 at I = 1e-3
+rising to 6-9e-6 at 1e-2), the default stress rule at I = 5e-4 (9.8e-7,
+500 grains) and `make bench` at I = 5e-3 (4.6e-6, 1000 grains). The two
+stopping rules differ by less than the scatter between runs (a factor 1.5),
+so one table serves both. Above TABLE_GRAINS grains the rate grows like
+N**SIZE_EXPONENT: `make bench` at I = 5e-3 measured 4.6e-6 s at 1000 grains
+and 7.5e-6 s at 5000 (the rows no longer fit the cache), and
+ln(7.5/4.6)/ln 5 = 0.30. Until 2026-12-18 a single 6e-6 was used, which
+overestimated quasi-static runs up to six times.
 
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and
@@ -17,11 +31,14 @@ slices instead of being lost.
 """
 import json
 import math
-import statistics
 
 from . import simconfig
 
-DEFAULT_SECONDS_PER_GRAIN_STEP = 6e-6
+# (I, seconds per grain-step), see above.
+DEFAULT_RATE_BY_INERTIA = ((5e-4, 1.0e-6), (1e-3, 1.5e-6), (2e-3, 3.5e-6), (5e-3, 5.5e-6),
+                           (1e-2, 7e-6), (1e-1, 7e-6))
+TABLE_GRAINS = 1000
+SIZE_EXPONENT = 0.30
 TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
@@ -34,27 +51,63 @@ MEMORY_PER_GRAIN_MB = 0.01
 MEMORY_ROUNDING_MB = 256           # similar runs share one array
 
 
-def measured_seconds_per_grain_step(finished):
-    """Median wall seconds per estimated grain-step of [(run, paths)] done, or None."""
-    rates = []
-    for run, paths in finished:
-        try:
-            wall = json.loads((paths.final / "summary.json").read_text())["wall_seconds"]
-        except (OSError, KeyError, ValueError):
-            continue
-        rates.append(wall / simconfig.estimated_cost(run.config))
-    return statistics.median(rates) if rates else None
+def default_rate(inertia, grains=TABLE_GRAINS):
+    """DEFAULT_RATE_BY_INERTIA at `inertia` (log-log interpolation, constant
+    outside the table), times the size factor for more than TABLE_GRAINS."""
+    size_factor = max(1.0, grains / TABLE_GRAINS) ** SIZE_EXPONENT
+    table = DEFAULT_RATE_BY_INERTIA
+    if not inertia or inertia <= table[0][0]:
+        return table[0][1] * size_factor
+    if inertia >= table[-1][0]:
+        return table[-1][1] * size_factor
+    for (i0, r0), (i1, r1) in zip(table, table[1:]):
+        if inertia <= i1:
+            t = math.log(inertia / i0) / math.log(i1 / i0)
+            return math.exp(math.log(r0) + t * math.log(r1 / r0)) * size_factor
+    return table[-1][1] * size_factor
 
 
-def rate_and_source(finished):
-    rate = measured_seconds_per_grain_step(finished)
-    if rate is not None:
-        return rate, f"measured on {len(finished)} finished run(s)"
-    return DEFAULT_SECONDS_PER_GRAIN_STEP, "default from BENCHMARKS.md, no finished runs yet"
+def _default_for(run):
+    return default_rate(simconfig.imposed_inertia(run.config), run.config["grains"]["count"])
+
+
+class RateModel:
+    """Seconds per grain-step of a run (a run's `config` and `set_name`).
+
+    Built from [(run, paths)] of finished runs; a finished run whose summary
+    cannot be read is left out.
+    """
+
+    def __init__(self, finished=()):
+        self.measured = []  # (finished run, its I, its measured rate)
+        for run, paths in finished:
+            try:
+                wall = json.loads((paths.final / "summary.json").read_text())["wall_seconds"]
+            except (OSError, KeyError, ValueError):
+                continue
+            rate = wall / simconfig.estimated_cost(run.config)
+            if rate > 0 and math.isfinite(rate):
+                self.measured.append((run, simconfig.imposed_inertia(run.config), rate))
+
+    @property
+    def source(self):
+        if self.measured:
+            return (f"measured on {len(self.measured)} finished run(s), moved to each run's I "
+                    f"along the default I-dependence")
+        return "default I-dependence from cost.py, no finished runs yet"
+
+    def __call__(self, run):
+        if not self.measured:
+            return _default_for(run)
+        inertia = simconfig.imposed_inertia(run.config)
+        same_set = [m for m in self.measured if m[0].set_name == run.set_name]
+        near_run, _, near_rate = min(
+            same_set or self.measured, key=lambda m: abs(math.log(m[1] / inertia)))
+        return near_rate * _default_for(run) / _default_for(near_run)
 
 
 def time_request_seconds(cost, rate):
-    """Wall time to ask Slurm for one run of `cost` grain-steps."""
+    """Wall time to ask Slurm for one run of `cost` grain-steps at `rate` s/grain-step."""
     wanted = cost * rate * TIME_SAFETY_FACTOR + TIME_MARGIN_SECONDS
     for hours in TIME_STEPS_HOURS:
         if wanted <= hours * 3600:

@@ -132,21 +132,27 @@ def estimated_step_counts(config):
     MAX_STRAIN_PER_STEP); preparation lasts preparation_time·t0.
     """
     numerics = config.get("numerics", {})
-    drive = config["drive"]
     dt_scale = numerics.get("dt_scale", DEFAULT_DT_SCALE)
     preparation = numerics.get("preparation_time", DEFAULT_PREPARATION_TIME)
-    inertia = drive.get("inertia")
-    if "dt" in numerics or inertia is None:
-        # Explicit dt or shear rate: convert through t0 = d sqrt(rho/p).
-        grains = config["grains"]
-        diameter = grains["radius_min"] + grains.get("radius_max", grains["radius_min"])
-        t0 = diameter * (grains.get("density", 1.0) / drive.get("pressure", 1.0)) ** 0.5
-        if inertia is None:
-            inertia = drive["shear_rate"] * t0
-        if "dt" in numerics:
-            dt_scale = numerics["dt"] / t0
-    strain_per_step = min(inertia * dt_scale, MAX_STRAIN_PER_STEP)
-    return preparation / dt_scale, drive["strain"] / strain_per_step
+    if "dt" in numerics:
+        dt_scale = numerics["dt"] / _time_unit(config)
+    strain_per_step = min(imposed_inertia(config) * dt_scale, MAX_STRAIN_PER_STEP)
+    return preparation / dt_scale, config["drive"]["strain"] / strain_per_step
+
+
+def _time_unit(config):
+    """t0 = d sqrt(rho/p), with d the mean of the smallest and largest diameter."""
+    grains, drive = config["grains"], config["drive"]
+    diameter = grains["radius_min"] + grains.get("radius_max", grains["radius_min"])
+    return diameter * (grains.get("density", 1.0) / drive.get("pressure", 1.0)) ** 0.5
+
+
+def imposed_inertia(config):
+    """The inertia number a run is driven at: given, or γ̇ t0 from a shear rate."""
+    drive = config["drive"]
+    if drive.get("inertia") is not None:
+        return drive["inertia"]
+    return drive["shear_rate"] * _time_unit(config)
 
 
 def estimated_cost(config):

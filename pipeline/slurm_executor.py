@@ -41,10 +41,13 @@ class SlurmOptions:
 
 
 def requests_by_array(jobs, options, rate):
-    """{(time, mem): [jobs]}: the arrays a submission of `jobs` makes."""
+    """{(time, mem): [jobs]}: the arrays a submission of `jobs` makes.
+
+    `rate(run)`: seconds per grain-step (a cost.RateModel)."""
     groups = {}
     for job in jobs:
-        wall = options.time or cost.format_hms(cost.time_request_seconds(job.cost, rate))
+        wall = options.time or cost.format_hms(cost.time_request_seconds(job.cost,
+                                                                         rate(job.run)))
         mem = options.mem or f"{cost.memory_request_mb(job.run.config)}M"
         groups.setdefault((wall, mem), []).append(job)
     return groups

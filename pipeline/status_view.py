@@ -29,8 +29,7 @@ def _slurm_tasks(profile_dir, binary):
     if not (profile_dir / SLURM_STATE_FILE).is_file():
         return {}, None
     try:
-        executor = SlurmExecutor(binary, profile_dir, SlurmOptions(),
-                                 cost.DEFAULT_SECONDS_PER_GRAIN_STEP)
+        executor = SlurmExecutor(binary, profile_dir, SlurmOptions(), cost.RateModel())
         return executor.task_states(), None
     except (slurm_queue.SlurmError, ValueError) as error:
         return {}, f"Slurm states unknown: {error}"
@@ -100,22 +99,25 @@ def print_status(profile, runs, version, results_root, stream=sys.stdout, thread
 
 def estimate_lines(to_run, finished, threads):
     """The work left in grain-steps and core-hours, and the Slurm arrays it would make."""
-    rate, source = cost.rate_and_source(finished)
+    rate = cost.RateModel(finished)
     work = sum(job.cost for job in to_run)
-    lines = [f"work left ~{work:.2g} grain-steps ≈ {work * rate / 3600:.3g} core-hours "
-             f"at {rate:.2g} s/grain-step ({source})"]
+    seconds = [job.cost * rate(job.run) for job in to_run]
+    mean_rate = sum(seconds) / work if work else 0.0
+    lines = [f"work left ~{work:.2g} grain-steps ≈ {sum(seconds) / 3600:.3g} core-hours "
+             f"at {mean_rate:.2g} s/grain-step on average ({rate.source})"]
     if not to_run:
         return lines
     cores = os.cpu_count() or 1
-    longest = max(job.cost for job in to_run) * rate
-    wall = max(work * rate / cores, longest)
+    longest = max(seconds)
+    wall = max(sum(seconds) / cores, longest)
     lines.append(f"on this machine: ≈ {wall / 3600:.3g} wall hours with {cores} cores "
                  f"(local executor; the work shared over the cores, or the longest run, "
                  f"{longest / 3600:.2g} h, if that is longer)")
     groups = requests_by_array(to_run, SlurmOptions(threads=threads), rate)
-    requested = sum(cost.requested_seconds_all_slices(job.cost, rate) for job in to_run)
-    sliced = sum(cost.requested_seconds_all_slices(job.cost, rate) > cost.MAX_TIME_REQUEST
-                 for job in to_run)
+    requested = sum(cost.requested_seconds_all_slices(job.cost, rate(job.run))
+                    for job in to_run)
+    sliced = sum(cost.requested_seconds_all_slices(job.cost, rate(job.run))
+                 > cost.MAX_TIME_REQUEST for job in to_run)
     arrays = "; ".join(f"{len(jobs)} x --time={wall} --mem={mem}"
                        for (wall, mem), jobs in sorted(groups.items()))
     lines.append(f"on Slurm (--threads {threads}): {len(to_run)} array task(s) in "

@@ -1,0 +1,77 @@
+"""The seconds-per-grain-step model behind `pipeline status` and Slurm time requests."""
+import json
+import math
+import types
+
+import pytest
+
+from pipeline import cost
+
+
+def fake_run(set_name, inertia, grains=500, strain=4.0):
+    config = {"grains": {"count": grains, "radius_min": 1.0, "radius_max": 1.0},
+              "drive": {"inertia": inertia, "strain": strain, "pressure": 1.0}}
+    return types.SimpleNamespace(set_name=set_name, config=config)
+
+
+def finished(tmp_path, run, wall_seconds):
+    folder = tmp_path / f"{run.set_name}-{run.config['drive']['inertia']:g}"
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"wall_seconds": wall_seconds}))
+    return run, types.SimpleNamespace(final=folder)
+
+
+def test_default_rate_interpolates_the_table_and_is_constant_beyond_it():
+    table = cost.DEFAULT_RATE_BY_INERTIA
+    for inertia, rate in table:
+        assert cost.default_rate(inertia) == pytest.approx(rate)
+    (i0, r0), (i1, r1) = table[0], table[1]
+    middle = math.sqrt(i0 * i1)
+    assert cost.default_rate(middle) == pytest.approx(math.sqrt(r0 * r1))
+    assert cost.default_rate(i0 / 10) == r0
+    assert cost.default_rate(table[-1][0] * 10) == table[-1][1]
+
+
+def test_quasi_static_runs_are_estimated_cheaper_than_fast_ones():
+    model = cost.RateModel()
+    assert model(fake_run("critical", 5e-4)) < model(fake_run("critical", 5e-3)) / 3
+
+
+def test_large_packings_cost_more_per_grain_step():
+    model = cost.RateModel()
+    small, large = model(fake_run("systems", 5e-3, 1000)), model(fake_run("systems", 5e-3, 5000))
+    assert large / small == pytest.approx(5 ** cost.SIZE_EXPONENT)
+    assert model(fake_run("systems", 5e-3, 200)) == small
+
+
+def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):
+    measured = fake_run("critical", 1e-3)
+    from pipeline import simconfig
+    wall = 2.0 * cost.default_rate(1e-3) * simconfig.estimated_cost(measured.config)
+    model = cost.RateModel([finished(tmp_path, measured, wall)])
+    # Twice the default where it was measured, and twice the default's shape elsewhere.
+    assert model(fake_run("critical", 1e-3)) == pytest.approx(2.0 * cost.default_rate(1e-3))
+    assert model(fake_run("critical", 5e-3)) == pytest.approx(2.0 * cost.default_rate(5e-3))
+    assert "measured on 1" in model.source
+
+
+def test_the_same_set_is_preferred_over_a_nearer_run_of_another_set(tmp_path):
+    from pipeline import simconfig
+    near = fake_run("inertia", 2e-3)
+    same_set = fake_run("systems", 1e-2)
+    runs = [finished(tmp_path, near, 5 * cost.default_rate(2e-3) * simconfig.estimated_cost(near.config)),
+            finished(tmp_path, same_set,
+                     cost.default_rate(1e-2) * simconfig.estimated_cost(same_set.config))]
+    model = cost.RateModel(runs)
+    assert model(fake_run("systems", 2e-3)) == pytest.approx(cost.default_rate(2e-3))
+    assert model(fake_run("friction", 2e-3)) == pytest.approx(5 * cost.default_rate(2e-3))
+
+
+def test_an_unreadable_summary_is_left_out(tmp_path):
+    run = fake_run("critical", 1e-3)
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    (folder / "summary.json").write_text("{not json")
+    model = cost.RateModel([(run, types.SimpleNamespace(final=folder))])
+    assert model.measured == []
+    assert model(run) == cost.default_rate(1e-3)
