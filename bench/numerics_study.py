@@ -42,16 +42,24 @@ STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4"
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
-DRIVE = {5e-3: (20.0, 4.0), 5e-4: (3.0, 0.6), 5e-2: (20.0, 4.0)}
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0)}
+# The strict reference at I = 5e-3 needs ~700 sweeps per step at dt 0.025 t0
+# (~350 s of one core per unit strain): it is sheared less far.
+STRICT_DRIVE_5E3 = (8.0, 2.0)
 DT_SCALES = [0.025, 0.05, 0.1, 0.2, 0.4]
 
 
 def study():
-    """(name, inertia, overrides, reference name), in the order they run:
-    the comparisons that decide the defaults first, the costly ones last."""
+    """(name, inertia, overrides, reference name[, (strain, transient)]), in
+    the order they run: the comparisons that decide the defaults first, the
+    costly ones last."""
     def dt_run(inertia, dt):
         tag = f"I{inertia:g}"
-        return (f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"], f"{tag}_new")
+        return (f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"], f"{tag}_strict")
+
+    def candidate(inertia, name, overrides):
+        tag = f"I{inertia:g}"
+        return (f"{tag}_{name}", inertia, overrides, f"{tag}_strict")
 
     def pair(inertia):
         tag = f"I{inertia:g}"
@@ -61,13 +69,18 @@ def study():
     # dt_scale 0.2 and 0.4 at I = 5e-3 are left out: at 0.2 the stopping
     # rule hit max_sweeps (500) in every step of the first strain unit
     # (BENCHMARKS.md), so those runs would measure an unconverged solver.
-    runs = pair(5e-3)
-    runs += [dt_run(5e-3, 0.1)]
-    runs += pair(5e-2)
-    runs += [("I0.0005_new", 5e-4, [], "I0.0005_old")]
-    runs += [dt_run(5e-4, 0.1), dt_run(5e-3, 0.025)]
-    runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None), dt_run(5e-4, 0.025)]
-    runs.append(("I0.005_strict", 5e-3, STRICT_NUMERICS, None))
+    # Candidates for the defaults: the overlap bound at 1e-3 d, and dt 0.03 t0
+    # (the cheapest dt at I = 5e-3 with the 5e-4 d bound).
+    pen = ["numerics.penetration_tolerance=1e-3"]
+    runs = [("I0.005_strict", 5e-3, STRICT_NUMERICS, None, STRICT_DRIVE_5E3)]
+    runs += [candidate(5e-3, "pen1e-3", pen), candidate(5e-3, "dt0.03", ["numerics.dt_scale=0.03"])]
+    runs += [(n, i, o, "I0.005_strict") for n, i, o, _ in pair(5e-3)]
+    runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
+    runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict")]
+    runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_old")]
+    runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None)]
+    runs += [("I0.05_old", 5e-2, OLD_NUMERICS, "I0.05_strict")]
+    runs += [dt_run(5e-3, 0.1), dt_run(5e-3, 0.025), dt_run(5e-4, 0.1), dt_run(5e-4, 0.025)]
     return runs
 
 
@@ -75,8 +88,8 @@ def run_dir(out, name):
     return pathlib.Path(out) / name
 
 
-def command(binary, out, name, inertia, overrides):
-    strain, transient = DRIVE[inertia]
+def command(binary, out, name, inertia, overrides, drive=None):
+    strain, transient = drive or DRIVE[inertia]
     folder = run_dir(out, name)
     config = pathlib.Path(out) / f"{name}.toml"
     config.write_text(BASE_CONFIG.format(inertia=inertia, strain=strain, transient=transient))
@@ -95,11 +108,12 @@ def do_run(args):
     running = []
     while pending or running:
         while pending and len(running) < args.jobs:
-            name, inertia, overrides, _ = pending.pop(0)
+            name, inertia, overrides, _, *drive = pending.pop(0)
             partial = pathlib.Path(str(run_dir(args.out, name)) + ".partial")
             if partial.exists() and not (partial / "checkpoint.bin").exists():
                 subprocess.run(["rm", "-rf", str(partial)], check=True)
-            cmd = command(args.binary, args.out, name, inertia, overrides)
+            cmd = command(args.binary, args.out, name, inertia, overrides,
+                          drive[0] if drive else None)
             log = open(pathlib.Path(args.out) / f"{name}.log", "w")
             print("start", name, flush=True)
             running.append((name, subprocess.Popen(cmd, stdout=log, stderr=log), log))
@@ -133,7 +147,7 @@ def do_report(args):
     print("| run | I | mu_eff | Phi | sigma_zz/sigma_yy | largest overlap / d | sweeps/step "
           "| wall s | Δmu/σ | ΔPhi/σ | Δ(zz/yy) | reference |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, inertia, _, ref_name in study():
+    for name, inertia, _, ref_name, *_ in study():
         s = load(args.out, name)
         if s is None:
             continue
