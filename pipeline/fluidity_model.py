@@ -1,0 +1,753 @@
+"""Steady fluidity model of the two-material cell with the measured local rheology (issue 13).
+
+The linear model of ``nonlocal_model.py`` (``ell^2 g'' = (mu_crit - tau) g``)
+knows only the critical friction of each material.  At the simulated
+``I_glob`` the soft material flows at a finite inertia number where its
+measured ``mu(I)`` lies above ``mu_crit``; this module adds that local rate
+dependence while keeping the linear model as its exact ``I_glob -> 0`` limit.
+
+Working variable: the local inertia number ``I(y) = gamma_dot(y) d sqrt(rho/p)``.
+With ``tau`` and ``p = sigma_yy`` uniform (momentum balance) the fluidity
+``g = gamma_dot/tau`` is proportional to ``I``, so the shape of ``I(y)`` is the
+shear-rate profile.  Two closures are implemented (derivation and the reason
+for the default in ``pipeline/NONLOCAL_MODEL.md`` section 11):
+
+* ``"unified"`` (default)   ``(A d)^2 I'' = (mu_i(I) - tau) I``
+* ``"kamrin_koval"``        ``(A d)^2 I'' = |tau - mu_crit,i| (I - I_loc,i(tau))``,
+  i.e. ``xi^2 I'' = I - I_loc`` with ``xi = A d / sqrt|tau - mu_crit,i|``
+
+``mu_i(I)`` is material i's measured local rheology (``LocalRheology``),
+``I_loc,i(tau)`` its inverse (0 for ``tau <= mu_crit,i``).  Both closures agree
+to first order about the local solution ``I = I_loc`` (there both have the
+Kamrin-Koval length ``xi``) and in the creeping material.  Only the unified one
+reduces to the linear model (with ``ell = A d``) when ``I -> 0``; the
+Kamrin-Koval form instead sends ``tau`` to the softer ``mu_crit`` in that limit.
+
+``tau`` is not an eigenvalue any more: it is fixed by the imposed mean rate,
+``mean_y I(y) = I_glob`` (``I_glob`` as the simulator defines it: imposed
+``gamma_dot``, mean diameter, mean ``sigma_yy``).  ``I`` and the flux
+``(A d)^2 I'`` are continuous at both interfaces.
+
+Contents
+--------
+* ``LocalRheology`` / ``local_rheology``   mu(I) of one material from the critical series
+* ``solve_cell``                           finite-volume steady state for given A and I_glob
+* ``calibrate_A`` / ``calibrate_A_global`` the one free constant
+* ``predict``                              the values-stage API (null entries and notes, never raises)
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import optimize, sparse
+from scipy.sparse import linalg as sparse_linalg
+
+from . import nonlocal_model
+from .measured import jsonable, mean_and_err
+from .profile_fits import FitError, fit_system
+
+DIAMETER = nonlocal_model.DIAMETER      # monodisperse grains of radius 1: I uses d = 2
+# finite-volume cells over Ly: a multiple of the 30 (quick) and 40 (paper)
+# layers, and of 10, so interfaces at 0.5 Ly and 0.7 Ly fall on cell faces
+N_CELLS = 240
+DEFAULT_SAMPLES = 100                   # Monte-Carlo draws (each re-calibrates A twice)
+DEFAULT_SEED = nonlocal_model.DEFAULT_SEED
+LOG_A_RANGE = (-3.0, 2.0)               # search range of log10(A) in the calibrations
+GLOBAL_SCAN_POINTS = 41                 # coarse scan of log10(A) before the joint-fit refinement
+NEWTON_TOL = 1e-11                      # max |residual| of the scaled equations at convergence
+NEWTON_MAX_STEPS = 60
+CONTINUATION_STEPS = 12                 # geometric ramp of I_glob when Newton fails from the linear guess
+LIMIT_INERTIA_FACTOR = 1e-6             # "I_glob -> 0": this fraction of the profile's I_glob
+CLOSURES = ("unified", "kamrin_koval")
+# where the paper's I_glob is written down: the paper profile's systems set
+PAPER_PROFILE = Path(__file__).with_name("profiles") / "paper.toml"
+QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
+
+
+class CalibrationError(ValueError):
+    """No A reproduces the requested mu_eff (reason in the message)."""
+
+
+class SolveError(RuntimeError):
+    """The steady state was not found (Newton and continuation failed)."""
+
+
+# ---------------------------------------------------------------------------
+# Local rheology of one material
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class LocalRheology:
+    """Piecewise-linear mu(I) through nodes (0, mu_crit), (I_1, mu_1), ...
+
+    Below the first measured point this is the straight line from the fitted
+    ``mu_crit`` (the I -> 0 extrapolation of the critical series) to that point;
+    above the last point the last segment is continued.  Negative I (only seen
+    by Newton iterates) continues the first segment.
+    """
+    inertia: np.ndarray
+    mu: np.ndarray
+
+    @property
+    def mu_crit(self) -> float:
+        return float(self.mu[0])
+
+    def _segment(self, I):
+        j = np.searchsorted(self.inertia, I, side="right") - 1
+        return np.clip(j, 0, self.inertia.size - 2)
+
+    def slope(self, I):
+        j = self._segment(np.asarray(I, dtype=float))
+        return (self.mu[j + 1] - self.mu[j]) / (self.inertia[j + 1] - self.inertia[j])
+
+    def value(self, I):
+        I = np.asarray(I, dtype=float)
+        j = self._segment(I)
+        return self.mu[j] + self.slope(I) * (I - self.inertia[j])
+
+    def inertia_at(self, tau):
+        """Local inverse I_loc(tau): 0 at or below mu_crit (no local flow)."""
+        tau = np.asarray(tau, dtype=float)
+        j = np.clip(np.searchsorted(self.mu, tau, side="right") - 1, 0, self.mu.size - 2)
+        s = (self.mu[j + 1] - self.mu[j]) / (self.inertia[j + 1] - self.inertia[j])
+        return np.where(tau > self.mu[0], self.inertia[j] + (tau - self.mu[j]) / s, 0.0)
+
+    def inertia_slope_at(self, tau):
+        """dI_loc/dtau (0 below mu_crit)."""
+        tau = np.asarray(tau, dtype=float)
+        j = np.clip(np.searchsorted(self.mu, tau, side="right") - 1, 0, self.mu.size - 2)
+        s = (self.mu[j + 1] - self.mu[j]) / (self.inertia[j + 1] - self.inertia[j])
+        return np.where(tau > self.mu[0], 1.0 / s, 0.0)
+
+
+def _pool_adjacent_violators(y, w):
+    """Weighted least-squares non-decreasing fit (mu(I) must be invertible)."""
+    blocks = [[float(v), float(wt), 1] for v, wt in zip(y, w)]
+    i = 0
+    while i < len(blocks) - 1:
+        if blocks[i][0] > blocks[i + 1][0]:
+            a, b = blocks[i], blocks[i + 1]
+            wt = a[1] + b[1]
+            blocks[i] = [(a[0] * a[1] + b[0] * b[1]) / wt, wt, a[2] + b[2]]
+            del blocks[i + 1]
+            i = max(i - 1, 0)
+        else:
+            i += 1
+    return np.concatenate([np.full(n, v) for v, _, n in blocks])
+
+
+def local_rheology(mu_crit, points=None, slope=None):
+    """(LocalRheology, notes) from mu_crit and the measured (I, mu, err) points.
+
+    Without points the line mu_crit + slope I is used (two nodes).  Points
+    that make mu(I) decrease are pooled (weighted by 1/err^2) so that the
+    inverse I_loc(tau) exists; points not above mu_crit are dropped.
+    """
+    notes = []
+    pts = sorted((float(I), float(m), float(e)) for I, m, e in (points or [])
+                 if all(math.isfinite(v) for v in (I, m)) and I > 0)
+    if not pts:
+        if slope is None or not (math.isfinite(slope) and slope > 0):
+            raise ValueError("no measured mu(I) points and no positive slope")
+        notes.append("no measured mu(I) points: mu_crit + slope_mu I")
+        return LocalRheology(np.array([0.0, 1.0]), np.array([mu_crit, mu_crit + slope])), notes
+    I = np.array([p[0] for p in pts])
+    mu = np.array([p[1] for p in pts])
+    err = np.array([p[2] if math.isfinite(p[2]) and p[2] > 0 else np.nan for p in pts])
+    w = 1.0 / np.where(np.isfinite(err), err, np.nanmax(err) if np.isfinite(err).any() else 1.0) ** 2
+    pooled = _pool_adjacent_violators(mu, w)
+    if np.any(np.abs(pooled - mu) > 0):
+        notes.append("measured mu(I) not increasing: adjacent points pooled")
+    keep = pooled > mu_crit
+    if not keep.all():
+        notes.append(f"{int(np.sum(~keep))} point(s) not above mu_crit dropped")
+    I, pooled = I[keep], pooled[keep]
+    # equal pooled values make a flat segment: keep the first of each run
+    _, first = np.unique(pooled, return_index=True)
+    I, pooled = I[np.sort(first)], pooled[np.sort(first)]
+    if I.size == 0:
+        if slope is None or not (math.isfinite(slope) and slope > 0):
+            raise ValueError("no measured mu(I) point above mu_crit and no positive slope")
+        notes.append("no point above mu_crit: mu_crit + slope_mu I")
+        return LocalRheology(np.array([0.0, 1.0]), np.array([mu_crit, mu_crit + slope])), notes
+    return LocalRheology(np.concatenate([[0.0], I]), np.concatenate([[mu_crit], pooled])), notes
+
+
+# ---------------------------------------------------------------------------
+# Finite-volume steady state
+# ---------------------------------------------------------------------------
+
+def cell_grid(y_int, Ly, n_cells=N_CELLS):
+    """Cell centres and a lower-material mask (a cut cell goes by its centre)."""
+    nonlocal_model._check_geometry(y_int, Ly)
+    h = Ly / n_cells
+    centres = (np.arange(n_cells) + 0.5) * h
+    return h, centres, centres < y_int
+
+
+def periodic_laplacian(ell2_cells, h):
+    """Sparse d/dy (ell^2 d/dy) on a periodic grid, ell^2 on a face = harmonic mean
+    of its two cells, so that the flux ell^2 I' is continuous across a jump of ell."""
+    e = np.asarray(ell2_cells, dtype=float)
+    faces = 2.0 / (1.0 / e + 1.0 / np.roll(e, -1)) / h ** 2   # face i: cells i, i+1
+    n = e.size
+    left = np.roll(faces, 1)
+    i = np.arange(n)
+    return sparse.csr_matrix(
+        (np.concatenate([-(faces + left), faces, left]),
+         (np.concatenate([i, i, i]), np.concatenate([i, (i + 1) % n, (i - 1) % n]))),
+        shape=(n, n))
+
+
+def _production(closure, rheo, lower, I_glob, u, tau):
+    """F, dF/du, dF/dtau of the scaled equation  Lap u = F(u, tau)  (u = I / I_glob)."""
+    F = np.empty_like(u)
+    dFu = np.empty_like(u)
+    dFt = np.empty_like(u)
+    for mask, r in ((lower, rheo[0]), (~lower, rheo[1])):
+        uu = u[mask]
+        if closure == "unified":
+            I = I_glob * uu
+            excess = r.value(I) - tau
+            F[mask] = excess * uu
+            dFu[mask] = excess + r.slope(I) * I
+            dFt[mask] = -uu
+        else:
+            d = tau - r.mu_crit
+            u_loc = r.inertia_at(tau) / I_glob
+            F[mask] = abs(d) * (uu - u_loc)
+            dFu[mask] = abs(d)
+            dFt[mask] = np.sign(d) * (uu - u_loc) - abs(d) * r.inertia_slope_at(tau) / I_glob
+    return F, dFu, dFt
+
+
+def _newton(closure, rheo, lower, lap, I_glob, u, tau):
+    """Bordered Newton for (u, tau): Lap u - F(u, tau) = 0 and mean(u) = 1."""
+    n = u.size
+    ones = np.full((1, n), 1.0 / n)
+
+    def residual(u, tau):
+        F, _, _ = _production(closure, rheo, lower, I_glob, u, tau)
+        return np.concatenate([lap @ u - F, [u.mean() - 1.0]])
+
+    res = residual(u, tau)
+    for step in range(NEWTON_MAX_STEPS):
+        norm = np.max(np.abs(res))
+        if norm < NEWTON_TOL:
+            return u, tau, step
+        _, dFu, dFt = _production(closure, rheo, lower, I_glob, u, tau)
+        J = sparse.bmat([[lap - sparse.diags(dFu), sparse.csr_matrix(-dFt[:, None])],
+                         [sparse.csr_matrix(ones), None]], format="csc")
+        delta = sparse_linalg.spsolve(J, -res)
+        if not np.all(np.isfinite(delta)):
+            break
+        lam = 1.0
+        for _ in range(30):                  # halve the step until the residual drops
+            u_new, tau_new = u + lam * delta[:n], tau + lam * delta[n]
+            res_new = residual(u_new, tau_new)
+            if np.max(np.abs(res_new)) < norm:
+                break
+            lam /= 2
+        else:
+            break
+        u, tau, res = u_new, tau_new, res_new
+    raise SolveError(f"Newton did not converge (closure {closure}, I_glob={I_glob:.3g})")
+
+
+def solve_cell(rheo_lo, rheo_up, y_int, Ly, A, inertia_global, n_cells=N_CELLS,
+               closure="unified", guess=None):
+    """Steady state of the periodic two-material cell for amplitude A and mean I.
+
+    Returns {"tau", "y" (cell centres), "inertia" (I per cell), "shear_rate_ratio"
+    (I/I_glob, mean 1), "h", "Ly", "y_int", "A", "inertia_global", "newton_steps"}.
+    ``guess`` = (tau, shear_rate_ratio) of a nearby solution on the same grid.
+    The default start is the linear model's ground state on the same grid,
+    which is the exact solution of the unified closure as I_glob -> 0.
+    Raises SolveError if no positive solution is found.
+    """
+    if closure not in CLOSURES:
+        raise ValueError(f"closure must be one of {CLOSURES}, got {closure!r}")
+    if not (A > 0 and inertia_global > 0):
+        raise ValueError(f"A and I_glob must be positive, got {A!r}, {inertia_global!r}")
+    h, centres, lower = cell_grid(y_int, Ly, n_cells)
+    rheo = (rheo_lo, rheo_up)
+    ell2 = np.full(n_cells, (A * DIAMETER) ** 2)
+    lap = periodic_laplacian(ell2, h)
+    if guess is None:
+        mu_cells = np.where(lower, rheo_lo.mu_crit, rheo_up.mu_crit)
+        faces = np.full(n_cells, (A * DIAMETER) ** 2)
+        tau0, u0 = nonlocal_model.discrete_ground_state(mu_cells, faces, h)
+        if closure == "kamrin_koval":        # its I -> 0 state is not the linear one
+            u0 = np.ones(n_cells)
+            tau0 = min(rheo_lo.mu_crit, rheo_up.mu_crit) + 1e-3 * abs(rheo_up.mu_crit - rheo_lo.mu_crit)
+    else:
+        tau0, u0 = float(guess[0]), np.asarray(guess[1], dtype=float)
+    try:
+        u, tau, steps = _newton(closure, rheo, lower, lap, inertia_global, u0, tau0)
+    except SolveError:
+        # continuation: ramp I_glob up from nearly zero, where the start is exact
+        u, tau, steps = u0, tau0, 0
+        for I in np.geomspace(inertia_global * 1e-4, inertia_global, CONTINUATION_STEPS):
+            u, tau, s = _newton(closure, rheo, lower, lap, I, u, tau)
+            steps += s
+    if np.min(u) <= 0:
+        raise SolveError("steady state not positive everywhere")
+    return {"tau": float(tau), "y": centres, "inertia": inertia_global * u, "shear_rate_ratio": u,
+            "h": h, "Ly": float(Ly), "y_int": float(y_int), "A": float(A),
+            "inertia_global": float(inertia_global), "newton_steps": int(steps), "closure": closure}
+
+
+def layer_average(sol, y_layers, width=None):
+    """Exact average of the piecewise-constant cell profile over layers (periodic)."""
+    y_layers = np.asarray(y_layers, dtype=float)
+    Ly, h, u = sol["Ly"], sol["h"], sol["shear_rate_ratio"]
+    if width is None:
+        width = nonlocal_model._layer_width(y_layers, Ly)
+    edges = np.arange(u.size + 1) * h
+    cum = np.concatenate([[0.0], np.cumsum(u) * h])
+
+    def F(y):                                # integral of u from 0 to y, any real y
+        periods = np.floor(y / Ly)
+        return periods * cum[-1] + np.interp(y - periods * Ly, edges, cum)
+
+    return (F(y_layers + width / 2) - F(y_layers - width / 2)) / width
+
+
+def region_middle_inertia(sol):
+    """Local I at the middle of the lower and the upper material."""
+    y_int, Ly = sol["y_int"], sol["Ly"]
+    return (float(np.interp(y_int / 2, sol["y"], sol["inertia"])),
+            float(np.interp((y_int + Ly) / 2, sol["y"], sol["inertia"])))
+
+
+# ---------------------------------------------------------------------------
+# Calibration of A
+# ---------------------------------------------------------------------------
+
+def _tau_of_log_A(system, rheo, closure, cache):
+    """tau(log10 A) for one system, warm-starting from the nearest solved A."""
+    def f(logA):
+        guess = None
+        if cache:
+            near = min(cache, key=lambda k: abs(k - logA))
+            guess = cache[near]
+        try:
+            sol = solve_cell(rheo[system["f_lo"]], rheo[system["f_up"]], system["y_int"], system["Ly"],
+                             10 ** logA, system["inertia"], closure=closure, guess=guess)
+        except SolveError:
+            sol = solve_cell(rheo[system["f_lo"]], rheo[system["f_up"]], system["y_int"], system["Ly"],
+                             10 ** logA, system["inertia"], closure=closure)
+        cache[logA] = (sol["tau"], sol["shear_rate_ratio"])
+        return sol["tau"]
+    return f
+
+
+def calibrate_A(mu_eff, system, rheo, closure="unified"):
+    """The A whose steady state has tau = mu_eff (brentq in log10 A); CalibrationError if none."""
+    if not math.isfinite(mu_eff):
+        raise CalibrationError("mu_eff is not a finite number")
+    f = _tau_of_log_A(system, rheo, closure, {})
+    a, b = LOG_A_RANGE
+    try:
+        fa, fb = f(a) - mu_eff, f(b) - mu_eff
+    except SolveError as exc:
+        raise CalibrationError(f"no steady state at the ends of the A range: {exc}") from None
+    if fa * fb > 0:
+        raise CalibrationError(
+            f"mu_eff={mu_eff:.5g} outside the reach ({f(a):.5g}, {f(b):.5g}) of A in "
+            f"[1e{a:g}, 1e{b:g}]")
+    return float(10 ** optimize.brentq(lambda x: f(x) - mu_eff, a, b, xtol=1e-10))
+
+
+def calibrate_A_global(systems, rheo, closure="unified"):
+    """One A for several systems: minimise sum(((tau_s - mu_eff_s)/err_s)^2).
+
+    ``systems``: list of parsed systems with "mu_eff" = (mean, err).  Returns
+    (A, chi2, at_bound).  Coarse scan in log10 A, then a bounded refinement.
+    """
+    funcs = [_tau_of_log_A(s, rheo, closure, {}) for s in systems]
+    mu = np.array([s["mu_eff"][0] for s in systems])
+    err = np.array([s["mu_eff"][1] for s in systems])
+
+    def chi2(logA):
+        t = np.array([f(logA) for f in funcs])
+        return float(np.sum(((t - mu) / err) ** 2))
+
+    grid = np.linspace(*LOG_A_RANGE, GLOBAL_SCAN_POINTS)
+    values = np.array([chi2(x) for x in grid])
+    i = int(np.argmin(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    best = optimize.minimize_scalar(chi2, bounds=(lo, hi), method="bounded",
+                                    options={"xatol": 1e-6})
+    return float(10 ** best.x), float(best.fun), bool(i in (0, grid.size - 1))
+
+
+# ---------------------------------------------------------------------------
+# predict(): tables -> JSON-ready dict
+# ---------------------------------------------------------------------------
+
+def paper_inertia(path=PAPER_PROFILE):
+    """I_glob of the paper's systems, as written in the paper profile (None if unreadable)."""
+    try:
+        with open(path, "rb") as fh:
+            return float(tomllib.load(fh)["sets"]["systems"]["inertia"])
+    except (OSError, KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        return None
+
+
+def _stat(nominal, samples, min_valid=10):
+    return nonlocal_model._stat(nominal, samples, min_valid)
+
+
+def _series_points(runs, friction):
+    """(I, mu, err) of the critical series of one friction from critical_runs rows."""
+    out = []
+    for r in runs or []:
+        if abs(nonlocal_model._num(r.get("friction")) - friction) <= 1e-9 * max(1.0, friction):
+            out.append((nonlocal_model._num(r.get("inertia")), nonlocal_model._num(r.get("mu_eff")),
+                        nonlocal_model._num(r.get("mu_eff_err"))))
+    return out
+
+
+def _material_inputs(critical, runs, frictions):
+    """Per friction: mu_crit (mean, err), slope_mu, the measured points, the fit's points."""
+    materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
+    out, notes = {}, []
+    for f in frictions:
+        entry = nonlocal_model._find_material(materials, f)
+        if entry is None:
+            notes.append(f"no critical.json material with friction {f:g}")
+            continue
+        mu_c, mu_c_err = mean_and_err(entry.get("mu_crit"))
+        slope, _ = mean_and_err(entry.get("slope_mu"))
+        if not math.isfinite(mu_c):
+            notes.append(f"mu_crit of friction {f:g} missing")
+            continue
+        fit_I = [nonlocal_model._num(v) for v in (entry.get("fit_inertia") or [])]
+        out[f] = {"mu_crit": (mu_c, mu_c_err if math.isfinite(mu_c_err) else 0.0),
+                  "slope": slope, "points": _series_points(runs, f), "fit_inertia": fit_I}
+    return out, notes
+
+
+def _draw_rheologies(mats, rng, n):
+    """n Monte-Carlo LocalRheology per friction.
+
+    Each measured point is drawn from its error; mu_crit moves with them by the
+    same weighted straight-line fit that produced it (over the fit's points),
+    so the intercept and the points stay correlated as in the data.  Without
+    points, mu_crit is drawn from its own error.
+    """
+    draws = {f: [] for f in mats}
+    for f, m in mats.items():
+        pts = [p for p in m["points"] if all(math.isfinite(v) for v in p[:2])]
+        I = np.array([p[0] for p in pts])
+        mu = np.array([p[1] for p in pts])
+        err = np.array([p[2] if math.isfinite(p[2]) and p[2] > 0 else 0.0 for p in pts])
+        in_fit = np.array([any(abs(i - j) <= 1e-9 * max(abs(j), 1e-12) for j in m["fit_inertia"])
+                           for i in I], dtype=bool)
+        for _ in range(n):
+            z = rng.standard_normal(I.size)
+            delta = err * z
+            if in_fit.sum() >= 2 and np.all(err[in_fit] > 0):
+                w = 1.0 / err[in_fit] ** 2
+                X = np.stack([np.ones(in_fit.sum()), I[in_fit]], axis=1)
+                coef = np.linalg.solve(X.T @ (w[:, None] * X), X.T @ (w * delta[in_fit]))
+                mu_c = m["mu_crit"][0] + coef[0]
+            else:
+                mu_c = m["mu_crit"][0] + m["mu_crit"][1] * rng.standard_normal()
+            try:
+                r, _ = local_rheology(mu_c, list(zip(I, mu + delta, err)), m["slope"])
+            except ValueError:
+                r = None
+            draws[f].append(r)
+    return draws
+
+
+def _parse(name, spec):
+    s = {"name": name, "problems": []}
+    if not isinstance(spec, dict):
+        return {**s, "problems": ["system entry is not a dict"]}
+    num = nonlocal_model._num
+    s["f_lo"], s["f_up"] = num(spec.get("friction_lower")), num(spec.get("friction_upper"))
+    frac, Ly, I = num(spec.get("interface")), num(spec.get("Ly")), num(spec.get("inertia"))
+    if not (math.isfinite(frac) and 0 < frac < 1):
+        s["problems"].append(f"interface fraction {spec.get('interface')!r} not in (0, 1)")
+    if not (math.isfinite(Ly) and Ly > 0):
+        s["problems"].append("Ly missing or not positive")
+    if not (math.isfinite(I) and I > 0):
+        s["problems"].append("inertia (I_glob) missing or not positive")
+    s.update(interface=frac, Ly=Ly, y_int=frac * Ly, inertia=I, mu_eff=mean_and_err(spec.get("mu_eff")))
+    prof = spec.get("profile") if isinstance(spec.get("profile"), dict) else {}
+    y = np.asarray([num(v) for v in (prof.get("y") or [])], dtype=float)
+    r = np.asarray([num(v) for v in (prof.get("shear_rate_ratio") or [])], dtype=float)
+    e = np.asarray([num(v) for v in (prof.get("shear_rate_ratio_err") or [])], dtype=float)
+    yf = np.asarray([num(v) for v in (prof.get("y_frac") or [])], dtype=float)
+    if not (y.size == r.size == e.size and y.size >= 6):
+        y, r, e, yf = (np.array([]),) * 4
+    s.update(y=y, r=r, r_err=e, y_frac=yf if yf.size == y.size else None)
+    fit = spec.get("fit") if isinstance(spec.get("fit"), dict) else {}
+    s["measured"] = {k: mean_and_err(fit.get(k)) for k in ("k_lo", "k_up", "A_lo_over_A_up")}
+    s["measured"]["mu_eff"] = s["mu_eff"]
+    s["skip_layers"] = int(spec.get("skip_layers", 1) or 0)
+    return s
+
+
+def _fitted_shape(s, layers):
+    """k_lo, k_up, A_lo/A_up of a predicted layer profile, by the fit applied to
+    the measured one (same layers left out, same layer errors; no noise, so the
+    neighbour correlation is not re-estimated)."""
+    nan = {k: float("nan") for k in ("k_lo", "k_up", "A_lo_over_A_up")}
+    if not s["y"].size or not np.all(np.isfinite(s["r_err"])) or not np.all(s["r_err"] > 0):
+        return nan
+    try:
+        fit = fit_system(s["y"], layers, s["r_err"], s["Ly"], s["interface"],
+                         skip_layers=s["skip_layers"], y_frac=s["y_frac"], iterations=1)
+    except (FitError, ValueError, np.linalg.LinAlgError):
+        return nan
+    return {"k_lo": fit.lo.k, "k_up": fit.up.k,
+            "A_lo_over_A_up": fit.lo.A / fit.up.A if fit.up.A else float("nan")}
+
+
+def profile_chi2(s, layers):
+    """sum over layers ((predicted - measured)/err)^2 and the number of layers (marginal errors)."""
+    if not s["y"].size:
+        return float("nan"), 0
+    ok = np.isfinite(s["r"]) & np.isfinite(layers) & np.isfinite(s["r_err"]) & (s["r_err"] > 0)
+    return float(np.sum(((layers[ok] - s["r"][ok]) / s["r_err"][ok]) ** 2)), int(ok.sum())
+
+
+def _outputs(s, rheo, A, closure="unified", inertia=None, with_profile=True):
+    """Everything the model predicts for one system at one A (dict of floats)."""
+    I_glob = s["inertia"] if inertia is None else inertia
+    sol = solve_cell(rheo[s["f_lo"]], rheo[s["f_up"]], s["y_int"], s["Ly"], A, I_glob, closure=closure)
+    out = {"mu_eff": sol["tau"], "sol": sol}
+    if with_profile and s["y"].size:
+        layers = layer_average(sol, s["y"])
+        out.update(_fitted_shape(s, layers))
+        out["profile_chi2"], out["profile_layers_n"] = profile_chi2(s, layers)
+        out["layers"] = layers
+    return out
+
+
+def _prediction_block(s, rheo, A_nom, A_samples, rheo_samples):
+    keys = QUANTITIES + ("profile_chi2",)
+    block = {k: {"mean": None, "err": None} for k in keys}
+    block.update({"profile": None, "profile_layers": None, "profile_layers_n": None,
+                  "inertia_middle_lower": None, "inertia_middle_upper": None,
+                  "local_inertia_lower": None, "local_inertia_upper": None, "notes": ""})
+    if not math.isfinite(A_nom):
+        block["notes"] = "no calibrated A"
+        return block
+    try:
+        nom = _outputs(s, rheo, A_nom)
+    except (SolveError, ValueError) as exc:
+        block["notes"] = f"no steady state: {exc}"
+        return block
+    mc = {k: [] for k in keys}
+    for A, rh in zip(A_samples, rheo_samples):
+        if not (math.isfinite(A) and rh[s["f_lo"]] is not None and rh[s["f_up"]] is not None):
+            continue
+        try:
+            o = _outputs(s, rh, A)
+        except (SolveError, ValueError):
+            continue
+        for k in keys:
+            mc[k].append(o.get(k, float("nan")))
+    for k in keys:
+        block[k] = _stat(nom.get(k, float("nan")), mc[k])
+    sol = nom["sol"]
+    block["profile"] = {"y": sol["y"], "shear_rate_ratio": sol["shear_rate_ratio"]}
+    if "layers" in nom:
+        block["profile_layers"] = {"y": s["y"], "shear_rate_ratio": nom["layers"]}
+        block["profile_layers_n"] = nom["profile_layers_n"]
+    block["inertia_middle_lower"], block["inertia_middle_upper"] = region_middle_inertia(sol)
+    block["local_inertia_lower"] = float(rheo[s["f_lo"]].inertia_at(sol["tau"]))
+    block["local_inertia_upper"] = float(rheo[s["f_up"]].inertia_at(sol["tau"]))
+    return block
+
+
+def _limit_predictions(parsed, rheo, A, inertias):
+    """mu_eff of every system at each named I_glob (same A), and the linear model at ell = A d."""
+    out = {}
+    for name, s in parsed.items():
+        if s["problems"] or not math.isfinite(A):
+            out[name] = None
+            continue
+        row = {}
+        for label, I in inertias.items():
+            try:
+                row[label] = (_outputs(s, rheo, A, inertia=I, with_profile=False)["mu_eff"]
+                              if I is not None and I > 0 else None)
+            except (SolveError, ValueError):
+                row[label] = None
+        row["linear_model_ell_A_d"] = nonlocal_model.tau_of_ell(
+            rheo[s["f_lo"]].mu_crit, rheo[s["f_up"]].mu_crit, s["y_int"], s["Ly"], A * DIAMETER)
+        out[name] = row
+    return out
+
+
+def _kamrin_koval_variant(parsed, rheo, calibrate_on):
+    """Nominal-only K-K closure: A from the calibration system, mu_eff of all systems."""
+    out = {"A": None, "mu_eff": {}, "notes": ""}
+    s = parsed.get(calibrate_on)
+    if s is None or s["problems"]:
+        out["notes"] = f"system {calibrate_on} unusable"
+        return out
+    try:
+        A = calibrate_A(s["mu_eff"][0], s, rheo, closure="kamrin_koval")
+    except (CalibrationError, SolveError, ValueError) as exc:
+        out["notes"] = f"calibration failed: {exc}"
+        A = None
+    out["A"] = A
+    for name, p in parsed.items():
+        val = None
+        if A is not None and not p["problems"]:
+            try:
+                val = solve_cell(rheo[p["f_lo"]], rheo[p["f_up"]], p["y_int"], p["Ly"], A,
+                                 p["inertia"], closure="kamrin_koval")["tau"]
+            except (SolveError, ValueError):
+                val = None
+        out["mu_eff"][name] = val
+    return out
+
+
+def predict(critical, systems, critical_runs=None, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
+            seed=DEFAULT_SEED):
+    """Fluidity-model predictions for the two-material systems, with Monte-Carlo errors.
+
+    ``critical``: critical.json; ``critical_runs``: rows (dicts with friction,
+    inertia, mu_eff, mu_eff_err) of the critical series; ``systems``: as for
+    ``nonlocal_model.predict`` plus "inertia" (I_glob), the layer errors
+    "profile"/"shear_rate_ratio_err" (and "y_frac") and "skip_layers".
+    A is calibrated on ``calibrate_on`` alone and on all systems jointly.  Bad
+    inputs give null entries and a note; the result is plain JSON.
+    """
+    notes_top = []
+    if not isinstance(systems, dict):
+        notes_top.append("systems is not a dict")
+        systems = {}
+    parsed = {name: _parse(name, systems[name]) for name in sorted(systems)}
+    frictions = sorted({p[k] for p in parsed.values() if not p["problems"] for k in ("f_lo", "f_up")
+                        if math.isfinite(p[k])})
+    mats, mat_notes = _material_inputs(critical, critical_runs, frictions)
+    notes_top += mat_notes
+    rheo, rheo_notes = {}, {}
+    for f, m in mats.items():
+        try:
+            rheo[f], rheo_notes[f] = local_rheology(m["mu_crit"][0], m["points"], m["slope"])
+        except ValueError as exc:
+            notes_top.append(f"friction {f:g}: {exc}")
+    for p in parsed.values():
+        for k in ("f_lo", "f_up"):
+            if not p["problems"] and p[k] not in rheo:
+                p["problems"].append(f"no local rheology for friction {p[k]!r}")
+    n = int(max(n_samples, 1))
+    rng = np.random.default_rng(seed)
+    rheo_draws = _draw_rheologies({f: mats[f] for f in rheo}, rng, n)
+    rheo_samples = [{f: rheo_draws[f][i] for f in rheo} for i in range(n)]
+    mu_draws = {name: p["mu_eff"][0] + (p["mu_eff"][1] if math.isfinite(p["mu_eff"][1]) else 0.0)
+                * rng.standard_normal(n) for name, p in parsed.items()}
+
+    # -- calibration on one system -------------------------------------------------
+    cal_notes, A_one, A_one_s = [], float("nan"), np.full(n, np.nan)
+    target = parsed.get(calibrate_on)
+    if target is None:
+        cal_notes.append(f"system {calibrate_on} not given")
+    elif target["problems"]:
+        cal_notes.append(f"system {calibrate_on} unusable: " + "; ".join(target["problems"]))
+    else:
+        try:
+            A_one = calibrate_A(target["mu_eff"][0], target, rheo)
+        except (CalibrationError, SolveError) as exc:
+            cal_notes.append(f"nominal calibration failed: {exc}")
+        for i in range(n):
+            if any(r is None for r in rheo_samples[i].values()):
+                continue
+            try:
+                A_one_s[i] = calibrate_A(mu_draws[calibrate_on][i], target, rheo_samples[i])
+            except (CalibrationError, SolveError):
+                pass
+        dropped = int(np.sum(~np.isfinite(A_one_s)))
+        if dropped:
+            cal_notes.append(f"{dropped} of {n} Monte-Carlo draws could not be calibrated and were dropped")
+
+    # -- joint calibration ------------------------------------------------------------
+    g_notes, A_all, A_all_s, chi2, at_bound = [], float("nan"), np.full(n, np.nan), float("nan"), False
+    used = [k for k, p in parsed.items() if not p["problems"] and math.isfinite(p["mu_eff"][0])]
+    if not used:
+        g_notes.append("no usable system with a measured mu_eff")
+    else:
+        errs = [parsed[k]["mu_eff"][1] for k in used]
+        good = [e for e in errs if math.isfinite(e) and e > 0]
+        fill = max(good) if good else 1.0
+        if len(good) < len(errs):
+            g_notes.append("missing mu_eff errors replaced by the largest given one (or 1)")
+        sys_used = [{**parsed[k], "mu_eff": (parsed[k]["mu_eff"][0], e if math.isfinite(e) and e > 0
+                                             else fill)} for k, e in zip(used, errs)]
+        try:
+            A_all, chi2, at_bound = calibrate_A_global(sys_used, rheo)
+        except SolveError as exc:
+            g_notes.append(f"joint fit failed: {exc}")
+        if at_bound:
+            g_notes.append("best A at the edge of the search range: a bound, not a value")
+        for i in range(n):
+            if any(r is None for r in rheo_samples[i].values()):
+                continue
+            drawn = [{**su, "mu_eff": (mu_draws[k][i], su["mu_eff"][1])} for k, su in zip(used, sys_used)]
+            try:
+                a, _, b = calibrate_A_global(drawn, rheo_samples[i])
+                A_all_s[i] = np.nan if b else a
+            except SolveError:
+                pass
+
+    def cal_entry(A, A_s, used_, notes, extra=None):
+        e = {"A": _stat(A, A_s), "ell_over_d": _stat(A, A_s), "systems_used": list(used_),
+             "valid_fraction": float(np.mean(np.isfinite(A_s))), "notes": "; ".join(notes)}
+        e.update(extra or {})
+        return e
+
+    calibrations = {
+        calibrate_on: cal_entry(A_one, A_one_s, [calibrate_on] if target and not target["problems"] else [],
+                                cal_notes),
+        "all": cal_entry(A_all, A_all_s, used, g_notes,
+                         {"chi2": chi2, "dof": max(len(used) - 1, 0), "A_at_search_bound": at_bound}),
+    }
+
+    # -- per system ---------------------------------------------------------------------
+    out_systems = {}
+    for name, p in parsed.items():
+        entry = {"inertia_global": p.get("inertia"),
+                 "measured": {k: dict(zip(("mean", "err"), p["measured"][k])) for k in QUANTITIES},
+                 "notes": "; ".join(p["problems"])}
+        for key, A, A_s in ((f"prediction_calib_{calibrate_on}", A_one, A_one_s),
+                            ("prediction_calib_all", A_all, A_all_s)):
+            entry[key] = (_prediction_block(p, rheo, A, A_s, rheo_samples) if not p["problems"]
+                          else _prediction_block(p, rheo, float("nan"), [], []))
+        out_systems[name] = entry
+
+    # -- the I -> 0 side: the same A at other I_glob ---------------------------------------
+    I_profile = target["inertia"] if target and not target["problems"] else None
+    inertias = {"profile": I_profile, "paper": paper_inertia(),
+                "limit": I_profile * LIMIT_INERTIA_FACTOR if I_profile else None}
+    limits = {"inertia": inertias, "A": A_one if math.isfinite(A_one) else None,
+              "mu_eff": _limit_predictions(parsed, rheo, A_one, inertias)}
+
+    result = {
+        "model": "(A d)^2 I'' = (mu_i(I) - tau) I, periodic, I and (A d)^2 I' continuous, mean(I) = I_glob",
+        "closure": "unified",
+        "diameter": DIAMETER,
+        "n_cells": N_CELLS,
+        "monte_carlo": {"samples": n, "seed": seed, "err": "half width of the central 68 % of the draws"},
+        "local_rheology": {f"{f:g}": {"inertia": r.inertia, "mu": r.mu, "notes": "; ".join(rheo_notes[f])}
+                           for f, r in rheo.items()},
+        "calibrations": calibrations,
+        "systems": out_systems,
+        "inertia_dependence": limits,
+        "kamrin_koval_variant": _kamrin_koval_variant(parsed, rheo, calibrate_on),
+        "notes": "; ".join(notes_top),
+    }
+    return jsonable(result)
