@@ -43,8 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import optimize, sparse
-from scipy.sparse import linalg as sparse_linalg
+from scipy import linalg, optimize
 
 from . import nonlocal_model
 from .measured import jsonable, mean_and_err
@@ -52,13 +51,17 @@ from .profile_fits import FitError, fit_system
 
 DIAMETER = nonlocal_model.DIAMETER      # monodisperse grains of radius 1: I uses d = 2
 # finite-volume cells over Ly: a multiple of the 30 (quick) and 40 (paper)
-# layers, and of 10, so interfaces at 0.5 Ly and 0.7 Ly fall on cell faces
-N_CELLS = 240
+# layers, and of 10, so interfaces at 0.5 Ly and 0.7 Ly fall on cell faces;
+# h = Ly/480 ~ 0.14 grain radii in the quick box resolves the shortest decay
+# length ell/sqrt(mu_up - tau) down to A ~ 0.05
+N_CELLS = 480
 DEFAULT_SAMPLES = 100                   # Monte-Carlo draws (each re-calibrates A twice)
 DEFAULT_SEED = nonlocal_model.DEFAULT_SEED
-LOG_A_RANGE = (-3.0, 2.0)               # search range of log10(A) in the calibrations
-GLOBAL_SCAN_POINTS = 41                 # coarse scan of log10(A) before the joint-fit refinement
-NEWTON_TOL = 1e-11                      # max |residual| of the scaled equations at convergence
+# search range of log10(A) in the calibrations: the linear model's ell ~ 0.4 d
+# (NONLOCAL_MODEL.md section 8) sits well inside; below ~0.03 the grid no longer resolves ell
+LOG_A_RANGE = (-1.5, 1.5)
+GLOBAL_SCAN_POINTS = 31                 # coarse scan of log10(A) before the joint-fit refinement
+NEWTON_TOL = 1e-11                      # max |residual| at convergence, relative to the largest term
 NEWTON_MAX_STEPS = 60
 CONTINUATION_STEPS = 12                 # geometric ramp of I_glob when Newton fails from the linear guess
 LIMIT_INERTIA_FACTOR = 1e-6             # "I_glob -> 0": this fraction of the profile's I_glob
@@ -189,18 +192,68 @@ def cell_grid(y_int, Ly, n_cells=N_CELLS):
     return h, centres, centres < y_int
 
 
-def periodic_laplacian(ell2_cells, h):
-    """Sparse d/dy (ell^2 d/dy) on a periodic grid, ell^2 on a face = harmonic mean
-    of its two cells, so that the flux ell^2 I' is continuous across a jump of ell."""
+def face_coefficients(ell2_cells, h):
+    """ell^2/h^2 on face i (between cells i and i+1; face n-1 joins the last cell
+    to the first): the harmonic mean of the two cells' ell^2, so that the flux
+    ell^2 I' is continuous across a jump of ell."""
     e = np.asarray(ell2_cells, dtype=float)
-    faces = 2.0 / (1.0 / e + 1.0 / np.roll(e, -1)) / h ** 2   # face i: cells i, i+1
-    n = e.size
-    left = np.roll(faces, 1)
-    i = np.arange(n)
-    return sparse.csr_matrix(
-        (np.concatenate([-(faces + left), faces, left]),
-         (np.concatenate([i, i, i]), np.concatenate([i, (i + 1) % n, (i - 1) % n]))),
-        shape=(n, n))
+    return 2.0 / (1.0 / e + 1.0 / np.roll(e, -1)) / h ** 2
+
+
+def apply_laplacian(faces, u):
+    """d/dy (ell^2 du/dy) of a periodic cell profile (flux form)."""
+    flux = faces * (np.roll(u, -1) - u)       # through face i, from cell i+1 into cell i
+    return flux - np.roll(flux, 1)
+
+
+def _solve_periodic(faces, diag, rhs):
+    """Solve (L + diag(diag)) X = rhs (rhs: n or n x m) for the periodic
+    three-point operator L of ``apply_laplacian``: a banded solve of its
+    open-chain part and the corner coupling by Woodbury (rank 2).  O(n)."""
+    n = diag.size
+    ab = np.zeros((3, n))
+    ab[0, 1:] = faces[:-1]
+    ab[1] = diag - faces - np.roll(faces, 1)
+    ab[2, :-1] = faces[:-1]
+    U = np.zeros((n, 2))
+    U[0, 0] = U[-1, 1] = 1.0
+    rhs = np.asarray(rhs, dtype=float)
+    one_column = rhs.ndim == 1
+    R = rhs[:, None] if one_column else rhs
+    Z = linalg.solve_banded((1, 1), ab, np.column_stack([R, U]))
+    m = R.shape[1]
+    small = np.array([[0.0, 1.0], [1.0, 0.0]]) / faces[-1] + U.T @ Z[:, m:]
+    X = Z[:, :m] - Z[:, m:] @ np.linalg.solve(small, U.T @ Z[:, :m])
+    return X[:, 0] if one_column else X
+
+
+def _solve_bordered(faces, diag, border_col, rhs):
+    """Solve [[L + diag(diag), border_col], [1/n ... 1/n, 0]] x = rhs: the
+    mean-rate row by block elimination on two periodic solves."""
+    n = diag.size
+    X = _solve_periodic(faces, diag, np.column_stack([rhs[:n], border_col]))
+    x_r, x_b = X[:, 0], X[:, 1]
+    t = (x_r.mean() - rhs[n]) / x_b.mean()
+    return np.concatenate([x_r - x_b * t, [t]])
+
+
+def _kamrin_koval_state(rheo, lower, faces, I_glob):
+    """(u, tau) of the Kamrin-Koval closure.
+
+    For fixed tau the equation is linear, Lap I - |tau - mu_c| I = -|tau - mu_c| I_loc,
+    with an M-matrix (so I >= 0, and I lies between the smallest and largest
+    I_loc).  Its mean rises from 0 at tau = softer mu_crit (no local flow) to at
+    least I_glob at tau = max_i mu_i(I_glob) (every I_loc >= I_glob): brentq between.
+    """
+    def state(tau):
+        d = np.where(lower, tau - rheo[0].mu_crit, tau - rheo[1].mu_crit)
+        I_loc = np.where(lower, rheo[0].inertia_at(tau), rheo[1].inertia_at(tau))
+        return _solve_periodic(faces, -np.abs(d), -np.abs(d) * I_loc)
+
+    lo = min(r.mu_crit for r in rheo)
+    hi = max(float(r.value(I_glob)) for r in rheo)
+    tau = optimize.brentq(lambda t: state(t).mean() - I_glob, lo, hi, xtol=1e-15, rtol=1e-14)
+    return state(tau) / I_glob, tau
 
 
 def _production(closure, rheo, lower, I_glob, u, tau):
@@ -225,24 +278,27 @@ def _production(closure, rheo, lower, I_glob, u, tau):
     return F, dFu, dFt
 
 
-def _newton(closure, rheo, lower, lap, I_glob, u, tau):
+def _newton(closure, rheo, lower, faces, I_glob, u, tau):
     """Bordered Newton for (u, tau): Lap u - F(u, tau) = 0 and mean(u) = 1."""
     n = u.size
-    ones = np.full((1, n), 1.0 / n)
 
     def residual(u, tau):
         F, _, _ = _production(closure, rheo, lower, I_glob, u, tau)
-        return np.concatenate([lap @ u - F, [u.mean() - 1.0]])
+        return np.concatenate([apply_laplacian(faces, u) - F, [u.mean() - 1.0]])
 
+    # the terms of the equation are of size 4 max(faces) (Laplacian) and 1:
+    # rounding makes an absolute tolerance unreachable for large A
+    tol = NEWTON_TOL * (1.0 + 4.0 * float(np.max(faces)))
     res = residual(u, tau)
     for step in range(NEWTON_MAX_STEPS):
         norm = np.max(np.abs(res))
-        if norm < NEWTON_TOL:
+        if norm < tol:
             return u, tau, step
         _, dFu, dFt = _production(closure, rheo, lower, I_glob, u, tau)
-        J = sparse.bmat([[lap - sparse.diags(dFu), sparse.csr_matrix(-dFt[:, None])],
-                         [sparse.csr_matrix(ones), None]], format="csc")
-        delta = sparse_linalg.spsolve(J, -res)
+        try:
+            delta = _solve_bordered(faces, -dFu, -dFt, -res)
+        except (np.linalg.LinAlgError, ValueError):
+            break
         if not np.all(np.isfinite(delta)):
             break
         lam = 1.0
@@ -276,23 +332,30 @@ def solve_cell(rheo_lo, rheo_up, y_int, Ly, A, inertia_global, n_cells=N_CELLS,
     h, centres, lower = cell_grid(y_int, Ly, n_cells)
     rheo = (rheo_lo, rheo_up)
     ell2 = np.full(n_cells, (A * DIAMETER) ** 2)
-    lap = periodic_laplacian(ell2, h)
+    faces = face_coefficients(ell2, h)
     if guess is None:
-        mu_cells = np.where(lower, rheo_lo.mu_crit, rheo_up.mu_crit)
-        faces = np.full(n_cells, (A * DIAMETER) ** 2)
-        tau0, u0 = nonlocal_model.discrete_ground_state(mu_cells, faces, h)
-        if closure == "kamrin_koval":        # its I -> 0 state is not the linear one
-            u0 = np.ones(n_cells)
-            tau0 = min(rheo_lo.mu_crit, rheo_up.mu_crit) + 1e-3 * abs(rheo_up.mu_crit - rheo_lo.mu_crit)
+        # the closed-form linear ground state, averaged over the cells (cheaper
+        # than the discrete eigenproblem and as good a start for Newton)
+        try:
+            lin = nonlocal_model.solve_analytic(rheo_lo.mu_crit, rheo_up.mu_crit, y_int, Ly, A * DIAMETER)
+            tau0, u0 = lin["tau"], nonlocal_model.layer_average_profile(lin, centres, h)
+        except (OverflowError, ValueError):   # cosh overflow at tiny A: the discrete eigenproblem
+            mu_cells = np.where(lower, rheo_lo.mu_crit, rheo_up.mu_crit)
+            tau0, u0 = nonlocal_model.discrete_ground_state(mu_cells, faces * h ** 2, h)
     else:
         tau0, u0 = float(guess[0]), np.asarray(guess[1], dtype=float)
+    if closure == "kamrin_koval":
+        u, tau = _kamrin_koval_state(rheo, lower, faces, inertia_global)
+        return {"tau": float(tau), "y": centres, "inertia": inertia_global * u, "shear_rate_ratio": u,
+                "h": h, "Ly": float(Ly), "y_int": float(y_int), "A": float(A),
+                "inertia_global": float(inertia_global), "newton_steps": 0, "closure": closure}
     try:
-        u, tau, steps = _newton(closure, rheo, lower, lap, inertia_global, u0, tau0)
+        u, tau, steps = _newton(closure, rheo, lower, faces, inertia_global, u0, tau0)
     except SolveError:
         # continuation: ramp I_glob up from nearly zero, where the start is exact
         u, tau, steps = u0, tau0, 0
         for I in np.geomspace(inertia_global * 1e-4, inertia_global, CONTINUATION_STEPS):
-            u, tau, s = _newton(closure, rheo, lower, lap, I, u, tau)
+            u, tau, s = _newton(closure, rheo, lower, faces, I, u, tau)
             steps += s
     if np.min(u) <= 0:
         raise SolveError("steady state not positive everywhere")

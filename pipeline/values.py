@@ -17,7 +17,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 
-from . import findings, nonlocal_model, paper_comparison
+from . import findings, fluidity_model, model_comparison, nonlocal_model, paper_comparison
 from .measured import jsonable
 from .profile_fits import fit_system
 from .tables import SYSTEMS, Tables, load_tables
@@ -50,6 +50,31 @@ def model_inputs(tables: Tables, systems: dict) -> dict:
                              "shear_rate_ratio": prof.get("shear_rate_ratio").tolist()}
         out[s]["fit"] = {k: v[k] for k in ("k_lo", "k_up", "A_lo", "A_up", "A_lo_over_A_up")}
     return jsonable(out)
+
+
+def fluidity_inputs(tables: Tables, systems: dict, skip_layers: int) -> dict:
+    """Input of fluidity_model.predict: the linear model's input plus the layer
+    errors and positions and the layers the fits leave out (same as the data's fits)."""
+    out = model_inputs(tables, systems)
+    for s in SYSTEMS:
+        prof = tables.profiles[s]
+        out[s]["profile"]["shear_rate_ratio_err"] = prof.err("shear_rate_ratio").tolist()
+        out[s]["profile"]["y_frac"] = prof.get("y_frac").tolist()
+        out[s]["skip_layers"] = int(skip_layers)
+    return jsonable(out)
+
+
+def measured_profiles(tables: Tables) -> dict:
+    """The measured layer profiles and their errors, for the models' χ²."""
+    return {s: {"shear_rate_ratio": tables.profiles[s].get("shear_rate_ratio").tolist(),
+                "err": tables.profiles[s].err("shear_rate_ratio").tolist()} for s in SYSTEMS}
+
+
+def critical_series(tables: Tables) -> list:
+    """Rows of critical_runs.csv (friction, inertia, mu_eff, mu_eff_err): the measured μ(I)."""
+    t = tables.critical_runs
+    return [{"friction": f, "inertia": i, "mu_eff": m, "mu_eff_err": e}
+            for f, i, m, e in zip(t.get("friction"), t.get("inertia"), t.get("mu_eff"), t.err("mu_eff"))]
 
 
 def run_statistics(tables: Tables) -> dict:
@@ -100,6 +125,10 @@ def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,
         "naive": findings.naive_picture(tables, "A"),
     }
     values["model"] = nonlocal_model.predict(crit, model_inputs(tables, systems))
+    values["fluidity_model"] = fluidity_model.predict(crit, fluidity_inputs(tables, systems, skip_layers),
+                                                      critical_series(tables))
+    values = jsonable(values)
+    values["model_comparison"] = model_comparison.comparison(values, measured_profiles(tables))
     values = jsonable(values)
     numbers = paper_numbers if paper_numbers is not None else paper_comparison.load_paper_numbers()
     values["paper_comparison"] = jsonable(paper_comparison.comparison(values, numbers))

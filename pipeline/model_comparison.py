@@ -1,0 +1,97 @@
+"""The two models of the two-material cell side by side with the simulation (issue 13).
+
+For every system, quantity and model (linear model of ``nonlocal_model``,
+fluidity model of ``fluidity_model``, each with its free length calibrated on
+system A alone and on all systems; the parameter-free lever rule for μ_eff)
+this gives the prediction, the measurement and the pull
+
+    pull = (prediction − measurement) / sqrt(σ_prediction² + σ_measurement²),
+
+a missing error counting as zero (both missing: no pull).  The whole profile
+is compared by χ² = Σ_layers ((predicted − measured)/σ_layer)² with the
+marginal layer errors (neighbouring layers are correlated, so χ² is a
+relative measure between the models rather than a calibrated test).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .measured import finite, jsonable
+
+QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
+# (model key in the output, values.json key, prediction block)
+MODELS = (("linear_calib_A", "model", "prediction_calib_A"),
+          ("linear_calib_all", "model", "prediction_calib_all"),
+          ("fluidity_calib_A", "fluidity_model", "prediction_calib_A"),
+          ("fluidity_calib_all", "fluidity_model", "prediction_calib_all"))
+# systems predicted (not used) by the calibration on A
+PREDICTED_SYSTEMS = ("B", "C")
+
+
+def pull(prediction: dict, measurement: dict):
+    """(prediction − measurement)/combined σ, or None."""
+    p, m = (prediction or {}).get("mean"), (measurement or {}).get("mean")
+    if not (finite(p) and finite(m)):
+        return None
+    ep = (prediction or {}).get("err")
+    em = (measurement or {}).get("err")
+    var = (ep ** 2 if finite(ep) else 0.0) + (em ** 2 if finite(em) else 0.0)
+    return (p - m) / math.sqrt(var) if var > 0 else None
+
+
+def layer_chi2(predicted, measured, err):
+    """(χ², number of layers) of a layer profile against the measured one."""
+    if predicted is None:
+        return None, 0
+    p = np.asarray([v if finite(v) else np.nan for v in predicted], dtype=float)
+    m = np.asarray(measured, dtype=float)
+    e = np.asarray(err, dtype=float)
+    if not (p.size == m.size == e.size):
+        return None, 0
+    ok = np.isfinite(p) & np.isfinite(m) & np.isfinite(e) & (e > 0)
+    return float(np.sum(((p[ok] - m[ok]) / e[ok]) ** 2)), int(ok.sum())
+
+
+def comparison(values: dict, measured_profiles: dict) -> dict:
+    """Side-by-side table; ``measured_profiles``: {system: {"shear_rate_ratio", "err"}}."""
+    rows = {}
+    score = {name: {} for name, _, _ in MODELS}
+    for s, meas in values["systems"].items():
+        measured = {q: meas.get(q) for q in QUANTITIES}
+        entry = {"measured": measured, "lever_rule": {}, "models": {}}
+        lever = values["model"]["systems"].get(s, {}).get("lever_rule_mu_eff")
+        entry["lever_rule"] = {"mu_eff": lever, "pull": pull(lever, measured["mu_eff"])}
+        prof = measured_profiles.get(s, {})
+        for name, key, block_key in MODELS:
+            block = values.get(key, {}).get("systems", {}).get(s, {}).get(block_key) or {}
+            row = {}
+            for q in QUANTITIES:
+                pred = block.get(q) or {"mean": None, "err": None}
+                row[q] = {"prediction": pred, "pull": pull(pred, measured[q])}
+            if key == "fluidity_model":
+                chi2 = (block.get("profile_chi2") or {}).get("mean")
+                n = block.get("profile_layers_n") or 0
+            else:
+                layers = (block.get("profile_layers") or {}).get("shear_rate_ratio")
+                chi2, n = layer_chi2(layers, prof.get("shear_rate_ratio", []), prof.get("err", []))
+            row["profile_chi2"] = chi2
+            row["profile_layers"] = n
+            entry["models"][name] = row
+            if s in PREDICTED_SYSTEMS:
+                pulls = [row[q]["pull"] for q in QUANTITIES if row[q]["pull"] is not None]
+                score[name][s] = {"sum_pull2": float(sum(p * p for p in pulls)) if pulls else None,
+                                  "n_quantities": len(pulls), "profile_chi2": chi2}
+        rows[s] = entry
+    better = {}
+    for s in PREDICTED_SYSTEMS:
+        lin = score["linear_calib_A"].get(s, {})
+        flu = score["fluidity_calib_A"].get(s, {})
+        better[s] = {}
+        for measure in ("sum_pull2", "profile_chi2"):
+            a, b = lin.get(measure), flu.get(measure)
+            better[s][measure] = (None if not (finite(a) and finite(b))
+                                  else ("fluidity" if b < a else "linear"))
+    return jsonable({"pull": "(prediction − measurement)/sqrt(σ_pred² + σ_meas²)",
+                     "systems": rows, "score_calib_A": score, "better_calib_A": better})
