@@ -251,8 +251,11 @@ def _kamrin_koval_state(rheo, lower, faces, I_glob):
         return _solve_periodic(faces, -np.abs(d), -np.abs(d) * I_loc)
 
     lo = min(r.mu_crit for r in rheo)
-    hi = max(float(r.value(I_glob)) for r in rheo)
-    tau = optimize.brentq(lambda t: state(t).mean() - I_glob, lo, hi, xtol=1e-15, rtol=1e-14)
+    hi = max(float(r.value(2 * I_glob)) for r in rheo)    # 2 I_glob: strictly above the root
+    try:
+        tau = optimize.brentq(lambda t: state(t).mean() - I_glob, lo, hi, xtol=1e-15, rtol=1e-14)
+    except ValueError as exc:
+        raise SolveError(f"Kamrin-Koval closure: no tau in ({lo:.4g}, {hi:.4g}): {exc}") from None
     return state(tau) / I_glob, tau
 
 

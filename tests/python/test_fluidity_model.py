@@ -1,0 +1,283 @@
+"""The fluidity model of the two-material cell (pipeline/fluidity_model.py) against
+known answers: the linear model as its I -> 0 limit, a manufactured solution of
+the full equation, a local limit, the integral (lever-rule) identity, recovery of
+a known A from synthetic data, and null entries for bad inputs."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pipeline import fluidity_model as fm
+from pipeline import model_comparison, nonlocal_model
+
+LY = 66.0                  # quick-profile box height (3 x 22 radii), any value works
+MU = {0.1: 0.264, 0.2: 0.314, 0.5: 0.356}
+SLOPE = 1.0                # dmu/dI of the synthetic rheologies
+
+
+def line_rheology(mu_crit, slope=SLOPE):
+    return fm.local_rheology(mu_crit, None, slope)[0]
+
+
+# ---------------------------------------------------------------------------
+# local rheology
+# ---------------------------------------------------------------------------
+
+def test_local_rheology_interpolates_the_points_and_inverts():
+    pts = [(1e-3, 0.266, 0.001), (2e-3, 0.2675, 0.001), (4e-3, 0.271, 0.001)]
+    r, notes = fm.local_rheology(0.264, pts, 2.0)
+    assert notes == []
+    assert r.value(0.0) == pytest.approx(0.264)
+    assert r.value(2e-3) == pytest.approx(0.2675)
+    assert r.value(3e-3) == pytest.approx(0.5 * (0.2675 + 0.271))
+    assert r.value(8e-3) == pytest.approx(0.271 + 4e-3 * (0.271 - 0.2675) / 2e-3)   # last segment continued
+    for I in (5e-4, 1.5e-3, 3e-3, 6e-3):
+        assert r.inertia_at(r.value(I)) == pytest.approx(I)
+    assert r.inertia_at(0.26) == 0.0            # below mu_crit: no local flow
+
+
+def test_local_rheology_pools_a_decreasing_pair():
+    r, notes = fm.local_rheology(0.264, [(1e-3, 0.268, 0.001), (2e-3, 0.266, 0.001), (4e-3, 0.27, 0.001)])
+    assert "pooled" in notes[0]
+    assert np.all(np.diff(r.mu) > 0)
+    assert r.value(1e-3) == pytest.approx(0.267)
+
+
+# ---------------------------------------------------------------------------
+# closed-form limit: the linear model
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("frac, f_up", [(0.5, 0.2), (0.7, 0.2), (0.5, 0.5)])
+def test_vanishing_rate_gives_the_linear_model_with_ell_equal_A_d(frac, f_up):
+    """As I_glob -> 0, (A d)^2 I'' = (mu(I) - tau) I becomes ell^2 g'' = (mu_crit - tau) g."""
+    A = 0.6
+    lo, up = line_rheology(MU[0.1]), line_rheology(MU[f_up])
+    lin = nonlocal_model.solve_analytic(MU[0.1], MU[f_up], frac * LY, LY, A * fm.DIAMETER)
+    sol = fm.solve_cell(lo, up, frac * LY, LY, A, 1e-9)
+    assert sol["tau"] == pytest.approx(lin["tau"], abs=2e-6)
+    exact = nonlocal_model.layer_average_profile(lin, sol["y"], sol["h"])
+    assert np.max(np.abs(sol["shear_rate_ratio"] - exact)) < 1e-3 * np.max(exact)
+
+
+def test_linear_limit_is_second_order_in_the_cell_size():
+    A, lo, up = 0.6, line_rheology(MU[0.1]), line_rheology(MU[0.2])
+    lin = nonlocal_model.solve_analytic(MU[0.1], MU[0.2], 0.5 * LY, LY, A * fm.DIAMETER)
+    errors = [abs(fm.solve_cell(lo, up, 0.5 * LY, LY, A, 1e-10, n_cells=n)["tau"] - lin["tau"])
+              for n in (120, 240, 480)]
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.8), (errors, orders)
+
+
+def test_rate_dependence_is_linear_in_I_glob_near_zero():
+    """tau(I_glob) = tau_lin + c I_glob + O(I_glob^2), c > 0 for a rate-strengthening mu(I)."""
+    A, lo, up = 0.6, line_rheology(MU[0.1]), line_rheology(MU[0.2])
+    tau0 = fm.solve_cell(lo, up, 0.5 * LY, LY, A, 1e-10)["tau"]
+    d1 = fm.solve_cell(lo, up, 0.5 * LY, LY, A, 1e-5)["tau"] - tau0
+    d2 = fm.solve_cell(lo, up, 0.5 * LY, LY, A, 2e-5)["tau"] - tau0
+    assert d1 > 0
+    assert d2 / d1 == pytest.approx(2.0, rel=1e-3)
+
+
+# ---------------------------------------------------------------------------
+# the full equation: manufactured solution
+# ---------------------------------------------------------------------------
+
+class ManufacturedRheology:
+    """mu(I) = tau + ell^2 k^2 (b^2 - L^2 - L), L = ln(I/e): the local rheology for
+    which I = e exp(b cos(k y)) solves (A d)^2 I'' = (mu(I) - tau) I.  It is
+    nonlinear in I, so the solution is isolated (a profile linear in cos(k y)
+    would be a resonant, non-unique one)."""
+
+    def __init__(self, tau, ell2k2, e, b):
+        self.tau, self.ell2k2, self.e, self.b = tau, ell2k2, e, b
+        self.mu_crit = float("nan")          # not used when a guess is given
+
+    def value(self, I):
+        L = np.log(np.asarray(I, dtype=float) / self.e)
+        return self.tau + self.ell2k2 * (self.b ** 2 - L ** 2 - L)
+
+    def slope(self, I):
+        I = np.asarray(I, dtype=float)
+        return self.ell2k2 * (-2.0 * np.log(I / self.e) - 1.0) / I
+
+
+def test_manufactured_solution_is_recovered_at_second_order():
+    """I(y) = e_i exp(b_i cos(4 pi y / Ly)) with e_lo exp(b_lo) = e_up exp(b_up):
+    I and I' are continuous at y = 0 and Ly/2, and each material's mu(I) is the
+    one this profile implies.  tau and I must converge at second order."""
+    Ly, A, tau = 40.0, 1.0, 0.3
+    k = 4 * math.pi / Ly
+    ell2k2 = (A * fm.DIAMETER * k) ** 2
+    b_lo, b_up, e_lo = 0.5, 0.2, 1.0e-3
+    e_up = e_lo * math.exp(b_lo - b_up)
+    lo = ManufacturedRheology(tau, ell2k2, e_lo, b_lo)
+    up = ManufacturedRheology(tau, ell2k2, e_up, b_up)
+    errs_tau, errs_I = [], []
+    for n in (60, 120, 240):
+        h = Ly / n
+        y = (np.arange(n) + 0.5) * h
+        lower = y < Ly / 2
+        exact = np.where(lower, e_lo * np.exp(b_lo * np.cos(k * y)), e_up * np.exp(b_up * np.cos(k * y)))
+        # the mean of the exact profile, by fine quadrature (not the cell values)
+        yf = (np.arange(200 * n) + 0.5) * Ly / (200 * n)
+        I_glob = np.mean(np.where(yf < Ly / 2, e_lo * np.exp(b_lo * np.cos(k * yf)),
+                                  e_up * np.exp(b_up * np.cos(k * yf))))
+        start = (tau + 0.002, exact / I_glob * (1 + 0.05 * np.sin(2 * math.pi * y / Ly)))
+        sol = fm.solve_cell(lo, up, Ly / 2, Ly, A, I_glob, n_cells=n, guess=start)
+        errs_tau.append(abs(sol["tau"] - tau))
+        errs_I.append(np.max(np.abs(sol["inertia"] - exact)) / I_glob)
+    for errs in (errs_tau, errs_I):
+        orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        assert np.all(orders > 1.8), (errs, orders)
+    assert errs_I[-1] < 1e-3 and errs_tau[-1] < 1e-4
+
+
+def test_slope_is_continuous_at_the_interface():
+    """Flux continuity: the one-sided slopes of I at y_int agree as the grid is refined."""
+    A, lo, up = 0.6, line_rheology(MU[0.1]), line_rheology(MU[0.5])
+    jumps = []
+    for n in (120, 240, 480):
+        sol = fm.solve_cell(lo, up, 0.5 * LY, LY, A, 2e-3, n_cells=n)
+        u, h, i = sol["inertia"], sol["h"], n // 2       # cells i-1 | i straddle y_int
+        left = (u[i - 1] - u[i - 2]) / h
+        right = (u[i + 1] - u[i]) / h
+        face = (u[i] - u[i - 1]) / h
+        jumps.append(abs(left - right) / abs(face))
+    # one-sided differences carry an O(h) error from the curvature, which jumps at
+    # y_int: the slope mismatch must vanish at first order (a kink would not)
+    ratios = np.array(jumps[:-1]) / np.array(jumps[1:])
+    assert np.all(ratios > 1.8), jumps
+
+
+# ---------------------------------------------------------------------------
+# local limit, integral identity, Kamrin-Koval closure
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("closure", fm.CLOSURES)
+def test_one_material_flows_at_its_local_rheology(closure):
+    """Uniform material: I = I_glob everywhere and tau = mu(I_glob), whatever A."""
+    r, _ = fm.local_rheology(0.3, [(1e-3, 0.302, 1e-3), (4e-3, 0.31, 1e-3)])
+    for A in (0.1, 3.0):
+        sol = fm.solve_cell(r, r, 0.5 * LY, LY, A, 2e-3, closure=closure)
+        assert sol["tau"] == pytest.approx(float(r.value(2e-3)), abs=1e-12)
+        assert np.allclose(sol["shear_rate_ratio"], 1.0, atol=1e-9)
+
+
+def test_tau_is_the_rate_weighted_mean_of_the_local_friction():
+    """Summing the discrete equation over the period: tau = sum mu_i(I) I / sum I (exact)."""
+    lo, _ = fm.local_rheology(0.264, [(1.5e-3, 0.266, 1e-3), (6e-3, 0.272, 1e-3)])
+    up = line_rheology(MU[0.2])
+    sol = fm.solve_cell(lo, up, 0.7 * LY, LY, 0.8, 3e-3)
+    lower = sol["y"] < 0.7 * LY
+    I = sol["inertia"]
+    mu = np.where(lower, lo.value(I), up.value(I))
+    assert sol["tau"] == pytest.approx(np.sum(mu * I) / np.sum(I), abs=1e-12)
+
+
+def test_kamrin_koval_closure_falls_to_the_soft_mu_crit_as_I_vanishes():
+    """The K-K form has no linear-model limit: at small I_glob tau -> softer mu_crit."""
+    lo, up = line_rheology(MU[0.1]), line_rheology(MU[0.2])
+    lin = nonlocal_model.solve_analytic(MU[0.1], MU[0.2], 0.5 * LY, LY, 0.6 * fm.DIAMETER)["tau"]
+    taus = [fm.solve_cell(lo, up, 0.5 * LY, LY, 0.6, I, closure="kamrin_koval")["tau"]
+            for I in (1e-4, 1e-6, 1e-8)]
+    assert taus[0] > taus[1] > taus[2] > MU[0.1]
+    assert taus[2] - MU[0.1] < 1e-3 < lin - MU[0.1]
+
+
+# ---------------------------------------------------------------------------
+# calibration and predict()
+# ---------------------------------------------------------------------------
+
+def synthetic_fluidity_inputs(A_true, I_glob=2e-3, n_layers=30, noise=0.02, mu_err=1e-3, seed=3):
+    """critical.json, systems and critical-series rows generated by the model with A_true."""
+    rng = np.random.default_rng(seed)
+    series = [1.5e-3, 3e-3, 6e-3, 1.2e-2]
+    critical = {"materials": {f"{f:g}": {"friction": f, "mu_crit": {"mean": m, "err": 5e-4},
+                                         "slope_mu": {"mean": SLOPE, "err": 0.05},
+                                         "fit_inertia": series} for f, m in MU.items()}}
+    runs = [{"friction": f, "inertia": I, "mu_eff": m + SLOPE * I, "mu_eff_err": 5e-4}
+            for f, m in MU.items() for I in series]
+    rheo = {f: fm.local_rheology(m, [(I, m + SLOPE * I, 5e-4) for I in series])[0] for f, m in MU.items()}
+    systems, truth = {}, {}
+    for name, (f_lo, f_up, frac) in {"A": (0.1, 0.2, 0.5), "B": (0.1, 0.2, 0.7), "C": (0.1, 0.5, 0.5)}.items():
+        sol = fm.solve_cell(rheo[f_lo], rheo[f_up], frac * LY, LY, A_true, I_glob)
+        y_frac = (np.arange(n_layers) + 0.5) / n_layers
+        clean = fm.layer_average(sol, y_frac * LY)
+        err = noise * np.ones(n_layers)
+        noisy = clean + err * rng.standard_normal(n_layers)
+        truth[name] = {"tau": sol["tau"], "layers": clean, "chi2": float(np.sum(((noisy - clean) / err) ** 2))}
+        systems[name] = {
+            "friction_lower": f_lo, "friction_upper": f_up, "interface": frac, "Ly": LY, "inertia": I_glob,
+            "mu_eff": {"mean": sol["tau"] + mu_err * rng.standard_normal(), "err": mu_err},
+            "profile": {"y": (y_frac * LY).tolist(), "y_frac": y_frac.tolist(),
+                        "shear_rate_ratio": noisy.tolist(),
+                        "shear_rate_ratio_err": err.tolist()},
+            "skip_layers": 1}
+    return critical, systems, runs, truth
+
+
+@pytest.fixture(scope="module")
+def synthetic_prediction():
+    A_true = 0.7
+    critical, systems, runs, truth = synthetic_fluidity_inputs(A_true, mu_err=5e-4)
+    return A_true, truth, fm.predict(critical, systems, runs, n_samples=40)
+
+
+def test_calibration_on_A_recovers_the_true_amplitude(synthetic_prediction):
+    A_true, _, out = synthetic_prediction
+    for cal in ("A", "all"):
+        rec = out["calibrations"][cal]["A"]
+        assert rec["err"] > 0
+        assert abs(rec["mean"] - A_true) < 3 * rec["err"], (cal, rec)
+    assert out["calibrations"]["all"]["chi2"] < 12          # 2 dof
+
+
+def test_predictions_for_B_and_C_match_the_truth(synthetic_prediction):
+    _, truth, out = synthetic_prediction
+    for s in ("B", "C"):
+        block = out["systems"][s]["prediction_calib_A"]
+        assert abs(block["mu_eff"]["mean"] - truth[s]["tau"]) < 3 * block["mu_eff"]["err"]
+        n = block["profile_layers_n"]
+        assert n == 30
+        # the profile at the calibrated A: chi2 above the noise-only value by
+        # what the uncertainty of A explains
+        chi2 = block["profile_chi2"]
+        assert truth[s]["chi2"] < n + 4 * math.sqrt(2 * n)
+        assert chi2["mean"] - truth[s]["chi2"] < 3 * chi2["err"], (chi2, truth[s]["chi2"])
+        assert block["k_lo"]["mean"] > 0 and block["A_lo_over_A_up"]["mean"] > 1
+
+
+def test_inertia_dependence_ends_on_the_linear_model(synthetic_prediction):
+    _, _, out = synthetic_prediction
+    dep = out["inertia_dependence"]
+    for s, row in dep["mu_eff"].items():
+        assert row["limit"] == pytest.approx(row["linear_model_ell_A_d"], abs=5e-6)
+        assert row["limit"] < row["profile"]         # rate strengthening
+    assert dep["inertia"]["paper"] == pytest.approx(5e-4)
+
+
+def test_output_is_plain_json(synthetic_prediction):
+    json.dumps(synthetic_prediction[2], allow_nan=False)
+
+
+def test_bad_inputs_give_nulls_and_notes_not_exceptions():
+    critical, systems, runs, _ = synthetic_fluidity_inputs(0.7)
+    systems["A"]["mu_eff"] = {"mean": 0.9, "err": 1e-3}       # out of any A's reach
+    systems["B"]["friction_upper"] = 0.33                     # unknown material
+    systems["C"]["inertia"] = None
+    out = fm.predict(critical, systems, runs, n_samples=3)
+    json.dumps(out, allow_nan=False)
+    assert out["calibrations"]["A"]["A"]["mean"] is None
+    assert "calibration failed" in out["calibrations"]["A"]["notes"]
+    assert "friction" in out["systems"]["B"]["notes"]
+    assert "inertia" in out["systems"]["C"]["notes"]
+    assert out["systems"]["C"]["prediction_calib_A"]["mu_eff"]["mean"] is None
+    empty = fm.predict({}, "not a dict", None, n_samples=2)
+    assert "systems is not a dict" in empty["notes"]
+
+
+def test_pull_combines_both_errors():
+    assert model_comparison.pull({"mean": 1.0, "err": 3.0}, {"mean": 0.0, "err": 4.0}) == pytest.approx(0.2)
+    assert model_comparison.pull({"mean": 1.0, "err": None}, {"mean": 0.5, "err": 0.25}) == pytest.approx(2.0)
+    assert model_comparison.pull({"mean": None, "err": 1.0}, {"mean": 0.5, "err": 0.25}) is None
