@@ -4,7 +4,8 @@ static shear flow of granular media*.
 ``/usr/bin/python3 -m figures --results R --profile P --out figures/out``
 reads ``R/P/tables/`` and ``R/P/values.json`` (written by
 ``python3 -m pipeline values``) and draws ``figNN_<name>.{pdf,png}``: the
-paper's eleven figures and fig12 (the nonlocal model).  One module per
+paper's eleven figures, fig12 (the linear nonlocal model) and fig13 (linear and
+fluidity model against the profiles).  One module per
 figure, each with ``NAME`` and ``plot(ctx, out_dir)``; no figure computes a
 number.
 """
@@ -22,4 +23,5 @@ FIGURES = (
     "fig10_shear_profile_AB",
     "fig11_solid_fraction_profile",
     "fig12_model_vs_simulation",
+    "fig13_fluidity_model",
 )

@@ -13,6 +13,7 @@ values``) by plain key paths and writes into the build folder
     comparison_table.tex  values.json's paper_comparison rows
     fits_table.tex        cos/cosh fit parameters and fit quality, A/B/C
     model_table.tex, calibration_table.tex   the nonlocal model
+    fluidity_table.tex                      both models beside the simulation (pulls)
     provenance.tex        profile, git describe, date, run statistics
     figures_list.tex      \\FigureEntry{NN}{file}{display name} per figure
     figures/              copies of figures/out/figNN_*.pdf
@@ -101,6 +102,15 @@ SCALARS = {  # macro -> key path in values.json
     "ModelEllOverDCalibA": "model/calibrations/A/ell_over_d",
     "ModelChiTwo": "model/calibrations/all/chi2",
     "ModelMonteCarloSamples": "model/monte_carlo/samples",
+    "FluidityACalibA": "fluidity_model/calibrations/A/A",
+    "FluidityAAll": "fluidity_model/calibrations/all/A",
+    "FluidityChiTwo": "fluidity_model/calibrations/all/chi2",
+    "FluidityMonteCarloSamples": "fluidity_model/monte_carlo/samples",
+    "FluidityCells": "fluidity_model/n_cells",
+    "FluidityInertiaProfile": "fluidity_model/inertia_dependence/inertia/profile",
+    "FluidityInertiaPaper": "fluidity_model/inertia_dependence/inertia/paper",
+    "FluidityInertiaLimit": "fluidity_model/inertia_dependence/inertia/limit",
+    "KamrinKovalA": "fluidity_model/kamrin_koval_variant/A",
     "CmpCountTested": "paper_comparison/n_tested",
     "CmpCountConsistent": "paper_comparison/n_consistent",
 }
@@ -119,6 +129,23 @@ MODEL_FIELDS = {
     "ModelKUp": "prediction/k_up", "ModelALoOverAUp": "prediction/A_lo_over_A_up",
     "ModelLeverMuEff": "lever_rule_mu_eff", "ModelWindowUpper": "mu_eff_window/upper",
     "StrainFractionLower": "strain_fraction_lower",
+}
+# per system s: macro + s -> path below fluidity_model/systems/s (A calibrated on A)
+FLUIDITY_FIELDS = {
+    "FluidityMuEff": "prediction_calib_A/mu_eff", "FluidityKLo": "prediction_calib_A/k_lo",
+    "FluidityKUp": "prediction_calib_A/k_up", "FluidityALoOverAUp": "prediction_calib_A/A_lo_over_A_up",
+    "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
+    "FluidityMuEffAll": "prediction_calib_all/mu_eff",
+    "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
+    "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper",
+}
+# per system s: macro + s -> path below model_comparison/systems/s/models
+COMPARISON_FIELDS = {
+    "PullLinearMuEff": "linear_calib_A/mu_eff/pull", "PullFluidityMuEff": "fluidity_calib_A/mu_eff/pull",
+    "PullLinearRatio": "linear_calib_A/A_lo_over_A_up/pull",
+    "PullFluidityRatio": "fluidity_calib_A/A_lo_over_A_up/pull",
+    "LinearProfileChiTwo": "linear_calib_A/profile_chi2",
+    "ProfileLayers": "fluidity_calib_A/profile_layers",
 }
 CONFIG_MACROS = ("numerics.dt", "numerics.dt_scale", "numerics.stopping_rule",
                  "numerics.stress_tolerance", "numerics.penetration_tolerance",
@@ -144,6 +171,19 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         model = at(values, "model", "systems", s)
         for name, path in MODEL_FIELDS.items():
             out.add(name + s, value_tex(at(model, *path.split("/"))))
+        flu = at(values, "fluidity_model", "systems", s)
+        for name, path in FLUIDITY_FIELDS.items():
+            out.add(name + s, value_tex(at(flu, *path.split("/"))))
+        dep = at(values, "fluidity_model", "inertia_dependence", "mu_eff", s) or {}
+        for name, key in (("FluidityMuEffProfile", "profile"), ("FluidityMuEffPaper", "paper"),
+                          ("FluidityMuEffLimit", "limit")):
+            out.add(name + s, value_tex(dep.get(key), 4))
+        out.add("KamrinKovalMuEff" + s,
+                value_tex(at(values, "fluidity_model", "kamrin_koval_variant", "mu_eff").get(s), 4))
+        cmp_models = at(values, "model_comparison", "systems", s, "models")
+        for name, path in COMPARISON_FIELDS.items():
+            node = at(cmp_models, *path.split("/"))
+            out.add(name + s, pull_tex(node) if name.startswith("Pull") else value_tex(node, 3))
         free = at(values, "model", "parameter_free", s)
         out.add("ModelKRatio" + s, value_tex(free["k_ratio_model"]))
         out.add("KRatio" + s, value_tex(free["k_ratio_measured"]))
@@ -264,6 +304,33 @@ def model_table(values: dict) -> str:
                   [b for b in body if b])
 
 
+def pull_tex(pull) -> str:
+    """A pull to one decimal ('input' where there is none: the calibrating system's mu_eff)."""
+    return math_or_text(f"{pull:+.1f}") if isinstance(pull, (int, float)) else "input"
+
+
+def fluidity_table(values: dict) -> str:
+    """Both models (free length from system A) beside the simulation, with pulls."""
+    cols = (("mu_eff", r"$\mu_\mathrm{eff}$"), ("k_lo", r"$k_\mathrm{lo}$"),
+            ("k_up", r"$k_\mathrm{up}$"), ("A_lo_over_A_up", r"$A_\mathrm{lo}/A_\mathrm{up}$"))
+    body = []
+    for s, entry in at(values, "model_comparison", "systems").items():
+        body.append(r"\midrule" if body else "")
+        n = entry["models"]["fluidity_calib_A"]["profile_layers"]
+        body.append(rf"{s} & simulation & " + " & ".join(value_tex(entry["measured"][k]) for k, _ in cols)
+                    + rf" & {value_tex(n)} layers \\")
+        lever = entry["lever_rule"]
+        body.append(r" & lever rule & " + value_tex(lever["mu_eff"])
+                    + rf" ({pull_tex(lever['pull'])}) & --- & --- & --- & --- \\")
+        for key, label in (("linear_calib_A", "linear model"), ("fluidity_calib_A", "fluidity model")):
+            row = entry["models"][key]
+            cells = [value_tex(row[k]["prediction"]) + rf" ({pull_tex(row[k]['pull'])})" for k, _ in cols]
+            body.append(rf" & {label} & " + " & ".join(cells) + rf" & {value_tex(row['profile_chi2'], 3)} \\")
+    return _table("@{}ll" + "c" * (len(cols) + 1) + "@{}",
+                  ["system", "source"] + [c[1] for c in cols] + [r"profile $\chi^2$"],
+                  [b for b in body if b])
+
+
 def calibration_table(values: dict) -> str:
     body = []
     for name, entry in at(values, "model", "calibrations").items():
@@ -372,6 +439,7 @@ def generate(args: argparse.Namespace) -> int:
             "fits_table.tex": fits_table(values),
             "model_table.tex": model_table(values),
             "calibration_table.tex": calibration_table(values),
+            "fluidity_table.tex": fluidity_table(values),
             "profiles_table.tex": profiles_table(args.profiles, args.profile),
             "provenance.tex": provenance(args.profile, values),
             "figures_list.tex": collect_figures(args.figures, build),

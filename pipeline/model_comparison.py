@@ -7,7 +7,8 @@ this gives the prediction, the measurement and the pull
 
     pull = (prediction − measurement) / sqrt(σ_prediction² + σ_measurement²),
 
-a missing error counting as zero (both missing: no pull).  The whole profile
+a missing error counting as zero (both missing: no pull; none either for the
+μ_eff a calibration was made on).  The whole profile
 is compared by χ² = Σ_layers ((predicted − measured)/σ_layer)² with the
 marginal layer errors (neighbouring layers are correlated, so χ² is a
 relative measure between the models rather than a calibrated test).
@@ -69,7 +70,9 @@ def comparison(values: dict, measured_profiles: dict) -> dict:
             row = {}
             for q in QUANTITIES:
                 pred = block.get(q) or {"mean": None, "err": None}
-                row[q] = {"prediction": pred, "pull": pull(pred, measured[q])}
+                # the calibrating system's mu_eff is an input of that calibration: no pull
+                is_input = q == "mu_eff" and block_key == f"prediction_calib_{s}"
+                row[q] = {"prediction": pred, "pull": None if is_input else pull(pred, measured[q])}
             if key == "fluidity_model":
                 chi2 = (block.get("profile_chi2") or {}).get("mean")
                 n = block.get("profile_layers_n") or 0

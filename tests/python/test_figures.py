@@ -1,4 +1,4 @@
-"""`python3 -m figures` draws fig01–fig12 from the tables and values.json
+"""`python3 -m figures` draws fig01–fig13 from the tables and values.json
 (synthetic and smoke), and stops with one line when an input is missing."""
 import csv
 import json
@@ -17,7 +17,7 @@ def run_figures(results, profile, out, *extra):
 
 
 def check_outputs(out):
-    assert [n[:5] for n in FIGURES] == [f"fig{i:02d}" for i in range(1, 13)]
+    assert [n[:5] for n in FIGURES] == [f"fig{i:02d}" for i in range(1, 14)]
     for name in EXPECTED_FILES:
         path = out / name
         assert path.is_file(), f"{name} not written"
