@@ -125,7 +125,8 @@ SYSTEM_FIELDS = {
 }
 # per system s: macro + s -> path below model
 MODEL_FIELDS = {
-    "ModelMuEff": "prediction/mu_eff", "ModelKLo": "prediction/k_lo",
+    "ModelMuEff": "prediction/mu_eff", "ModelMuEffCalibA": "prediction_calib_A/mu_eff",
+    "ModelKLo": "prediction/k_lo",
     "ModelKUp": "prediction/k_up", "ModelALoOverAUp": "prediction/A_lo_over_A_up",
     "ModelLeverMuEff": "lever_rule_mu_eff", "ModelWindowUpper": "mu_eff_window/upper",
     "StrainFractionLower": "strain_fraction_lower",

@@ -98,3 +98,50 @@ def comparison(values: dict, measured_profiles: dict) -> dict:
                                   else ("fluidity" if b < a else "linear"))
     return jsonable({"pull": "(prediction − measurement)/sqrt(σ_pred² + σ_meas²)",
                      "systems": rows, "score_calib_A": score, "better_calib_A": better})
+
+
+# ---------------------------------------------------------------------------
+# Markdown table from a values.json:  python3 -m pipeline.model_comparison VALUES
+# ---------------------------------------------------------------------------
+
+def _cell(rec, digits=4):
+    m, e = (rec or {}).get("mean"), (rec or {}).get("err")
+    if not finite(m):
+        return "–"
+    return f"{m:.{digits}g} ± {e:.2g}" if finite(e) else f"{m:.{digits}g}"
+
+
+def _pull_cell(p):
+    return f"{p:+.1f}" if finite(p) else "input"
+
+
+def markdown(values: dict, models=("linear_calib_A", "fluidity_calib_A")) -> str:
+    """One row per system and quantity: measured, then value (pull) of each model."""
+    cmp_ = values["model_comparison"]
+    head = "| system | quantity | simulation | " + " | ".join(models) + " |"
+    lines = [head, "|" + "---|" * (3 + len(models))]
+    for s, entry in cmp_["systems"].items():
+        for q in QUANTITIES:
+            cells = [f"{_cell(entry['models'][m][q]['prediction'])} ({_pull_cell(entry['models'][m][q]['pull'])})"
+                     for m in models]
+            lines.append(f"| {s} | {q} | {_cell(entry['measured'][q])} | " + " | ".join(cells) + " |")
+        chi = [entry["models"][m]["profile_chi2"] for m in models]
+        n = entry["models"][models[-1]]["profile_layers"]
+        lines.append(f"| {s} | profile χ² ({n} layers) | – | "
+                     + " | ".join(f"{c:.1f}" if finite(c) else "–" for c in chi) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    import argparse
+    import json
+    from pathlib import Path
+    ap = argparse.ArgumentParser(description="side-by-side table of the models from values.json")
+    ap.add_argument("values", type=Path)
+    args = ap.parse_args(argv)
+    print(markdown(json.loads(args.values.read_text())), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
