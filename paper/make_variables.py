@@ -188,6 +188,13 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         free = at(values, "model", "parameter_free", s)
         out.add("ModelKRatio" + s, value_tex(free["k_ratio_model"]))
         out.add("KRatio" + s, value_tex(free["k_ratio_measured"]))
+    cmp_ = at(values, "model_comparison")
+    for s, better in at(cmp_, "better_calib_A").items():
+        out.add("BetterPulls" + s, value_tex(better["sum_pull2"]))
+        out.add("BetterProfile" + s, value_tex(better["profile_chi2"]))
+        for model, word in (("linear_calib_A", "Linear"), ("fluidity_calib_A", "Fluidity")):
+            score = at(cmp_, "score_calib_A", model).get(s) or {}
+            out.add("SumPullTwo" + word + s, value_tex(score.get("sum_pull2"), 2))
     config = at(values, "runs", "config_values")
     for key in CONFIG_MACROS:
         vals = config.get(key, [])
