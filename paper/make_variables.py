@@ -138,6 +138,7 @@ FLUIDITY_FIELDS = {
     "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
     "FluidityMuEffAll": "prediction_calib_all/mu_eff",
     "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
+    "FluidityLeverMuEff": "lever_rule_mu_eff",
     "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper",
 }
 # per system s: macro + s -> path below model_comparison/systems/s/models
@@ -330,6 +331,9 @@ def fluidity_table(values: dict) -> str:
         lever = entry["lever_rule"]
         body.append(r" & lever rule & " + value_tex(lever["mu_eff"])
                     + rf" ({pull_tex(lever['pull'])}) & --- & --- & --- & --- \\")
+        lever_I = entry["lever_rule_rate"]
+        body.append(r" & lever rule, $\mu(I)$ & " + value_tex(lever_I["mu_eff"])
+                    + rf" ({pull_tex(lever_I['pull'])}) & --- & --- & --- & --- \\")
         for key, label in (("linear_calib_A", "linear model"), ("fluidity_calib_A", "fluidity model")):
             row = entry["models"][key]
             cells = [value_tex(row[k]["prediction"]) + rf" ({pull_tex(row[k]['pull'])})" for k, _ in cols]

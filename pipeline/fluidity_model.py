@@ -586,6 +586,28 @@ def profile_chi2(s, layers):
     return float(np.sum(((layers[ok] - s["r"][ok]) / s["r_err"][ok]) ** 2)), int(ok.sum())
 
 
+def lever_rule(s, rheo):
+    """Parameter-free tau from the measured profile: the rate-weighted mean of
+    the local friction, tau = sum_j r_j mu(I_glob r_j) / sum_j r_j (section 11.3).
+
+    A layer cut by an interface counts for each material in proportion to its
+    length on each side, as in nonlocal_model.strain_weights.  NaN without a profile.
+    """
+    y, r = s["y"], s["r"]
+    ok = np.isfinite(y) & np.isfinite(r)
+    if not ok.any() or rheo.get(s["f_lo"]) is None or rheo.get(s["f_up"]) is None:
+        return float("nan")
+    y, r = y[ok], r[ok]
+    width = nonlocal_model._layer_width(s["y"], s["Ly"])
+    a, b = y - width / 2, y + width / 2
+    ov = nonlocal_model._overlap
+    in_lo = np.clip((ov(a, b, 0.0, s["y_int"]) + ov(a, b, s["Ly"], s["Ly"] + s["y_int"])
+                     + ov(a, b, -s["Ly"], -s["Ly"] + s["y_int"])) / width, 0.0, 1.0)
+    I = s["inertia"] * r
+    mu = in_lo * rheo[s["f_lo"]].value(I) + (1 - in_lo) * rheo[s["f_up"]].value(I)
+    return float(np.sum(mu * r) / np.sum(r))
+
+
 def _outputs(s, rheo, A, closure="unified", inertia=None, with_profile=True):
     """Everything the model predicts for one system at one A (dict of floats)."""
     I_glob = s["inertia"] if inertia is None else inertia
@@ -786,7 +808,10 @@ def predict(critical, systems, critical_runs=None, calibrate_on="A", n_samples=D
     # -- per system ---------------------------------------------------------------------
     out_systems = {}
     for name, p in parsed.items():
-        entry = {"inertia_global": p.get("inertia"),
+        lever = {"mean": None, "err": None}
+        if not p["problems"]:
+            lever = _stat(lever_rule(p, rheo), [lever_rule(p, rh) for rh in rheo_samples])
+        entry = {"inertia_global": p.get("inertia"), "lever_rule_mu_eff": lever,
                  "measured": {k: dict(zip(("mean", "err"), p["measured"][k])) for k in QUANTITIES},
                  "notes": "; ".join(p["problems"])}
         for key, A, A_s in ((f"prediction_calib_{calibrate_on}", A_one, A_one_s),

@@ -3,7 +3,8 @@
 For every system, quantity and model (linear model of ``nonlocal_model``,
 fluidity model of ``fluidity_model``, each with its free length calibrated on
 system A alone and on all systems; the parameter-free lever rule for μ_eff)
-this gives the prediction, the measurement and the pull
+(and the lever rule with the measured μ(I) instead of μ_crit,
+``lever_rule_rate``) this gives the prediction, the measurement and the pull
 
     pull = (prediction − measurement) / sqrt(σ_prediction² + σ_measurement²),
 
@@ -64,6 +65,8 @@ def comparison(values: dict, measured_profiles: dict) -> dict:
         entry = {"measured": measured, "lever_rule": {}, "models": {}}
         lever = values["model"]["systems"].get(s, {}).get("lever_rule_mu_eff")
         entry["lever_rule"] = {"mu_eff": lever, "pull": pull(lever, measured["mu_eff"])}
+        lever_I = values.get("fluidity_model", {}).get("systems", {}).get(s, {}).get("lever_rule_mu_eff")
+        entry["lever_rule_rate"] = {"mu_eff": lever_I, "pull": pull(lever_I, measured["mu_eff"])}
         prof = measured_profiles.get(s, {})
         for name, key, block_key in MODELS:
             block = values.get(key, {}).get("systems", {}).get(s, {}).get(block_key) or {}

@@ -281,3 +281,13 @@ def test_pull_combines_both_errors():
     assert model_comparison.pull({"mean": 1.0, "err": 3.0}, {"mean": 0.0, "err": 4.0}) == pytest.approx(0.2)
     assert model_comparison.pull({"mean": 1.0, "err": None}, {"mean": 0.5, "err": 0.25}) == pytest.approx(2.0)
     assert model_comparison.pull({"mean": None, "err": 1.0}, {"mean": 0.5, "err": 0.25}) is None
+
+
+def test_lever_rule_with_the_local_rheology_returns_tau_for_the_models_own_profile():
+    """Parameter-free check: tau = sum r mu(I_glob r)/sum r on a noise-free model profile."""
+    critical, systems, runs, truth = synthetic_fluidity_inputs(0.7, n_layers=240, noise=0.0)
+    rheo = {f: fm.local_rheology(m, [(r["inertia"], r["mu_eff"], r["mu_eff_err"]) for r in runs
+                                     if r["friction"] == f])[0] for f, m in MU.items()}
+    for name, spec in systems.items():
+        s = fm._parse(name, spec)
+        assert fm.lever_rule(s, rheo) == pytest.approx(truth[name]["tau"], abs=2e-5)
