@@ -3,8 +3,9 @@
 Panels (a)-(c): the measured layer profiles γ̇(y)/γ̇_glob of systems A, B, C
 with the continuous predictions of both models, each with its free length
 calibrated on system A's μ_eff alone (for B and C these are predictions).
-Panel (d): μ_eff of each system -- simulation, lever rule, linear model and
-fluidity model (calibrated on A), and the fluidity model at the paper's I_glob.
+Panel (d): μ_eff of each system -- simulation, the lever rule with μ_crit and
+with the measured μ(I), linear model and fluidity model (calibrated on A),
+and the fluidity model at the paper's I_glob.
 
 Everything drawn comes from values.json ("model", "fluidity_model",
 "model_comparison"); this script computes no number.
@@ -21,8 +22,9 @@ SYSTEMS = ("A", "B", "C")
 LINEAR_STYLE = dict(ls="--", lw=1.0, color=COLOR["model"])
 FLUIDITY_STYLE = dict(ls="-", lw=1.1, color="k")
 # panel (d): (label, marker, horizontal offset within a system's slot)
-MU_SOURCES = (("simulation", "o", -0.24), ("lever rule", "D", -0.08),
-              ("linear model", "v", 0.08), ("fluidity model", "s", 0.24))
+MU_SOURCES = (("simulation", "o", -0.28), (r"lever rule, $\mu_\mathrm{crit}$", "D", -0.14),
+              (r"lever rule, $\mu(I)$", "d", 0.0),
+              ("linear model", "v", 0.14), ("fluidity model", "s", 0.28))
 
 
 def _profile(block):
@@ -64,6 +66,7 @@ def _mu_panel(ax, ctx: Context):
     for i, s in enumerate(SYSTEMS):
         entry = cmp_sys[s]
         values = (entry["measured"]["mu_eff"], entry["lever_rule"]["mu_eff"],
+                  entry["lever_rule_rate"]["mu_eff"],
                   entry["models"]["linear_calib_A"]["mu_eff"]["prediction"],
                   entry["models"]["fluidity_calib_A"]["mu_eff"]["prediction"])
         for (label, marker, dx), rec in zip(MU_SOURCES, values):
@@ -74,7 +77,7 @@ def _mu_panel(ax, ctx: Context):
                             ls="none", elinewidth=0.6, capsize=1.2)
         paper = (ctx.values["fluidity_model"]["inertia_dependence"]["mu_eff"].get(s) or {}).get("paper")
         if finite(paper):
-            ax.plot(i + 0.36, paper, marker="_", ms=7, mew=1.2, color="k", ls="none")
+            ax.plot(i + 0.42, paper, marker="_", ms=7, mew=1.2, color="k", ls="none")
     ax.set_xticks(range(len(SYSTEMS)), SYSTEMS)
     ax.set_xlim(-0.5, len(SYSTEMS) - 0.5)
     ax.set_ylabel(LABEL["mu_eff"])

@@ -111,6 +111,8 @@ SCALARS = {  # macro -> key path in values.json
     "FluidityInertiaPaper": "fluidity_model/inertia_dependence/inertia/paper",
     "FluidityInertiaLimit": "fluidity_model/inertia_dependence/inertia/limit",
     "KamrinKovalA": "fluidity_model/kamrin_koval_variant/A",
+    "KamrinKovalReachLower": "fluidity_model/kamrin_koval_variant/reach/lower",
+    "KamrinKovalReachUpper": "fluidity_model/kamrin_koval_variant/reach/upper",
     "CmpCountTested": "paper_comparison/n_tested",
     "CmpCountConsistent": "paper_comparison/n_consistent",
 }

@@ -680,11 +680,18 @@ def _limit_predictions(parsed, rheo, A, inertias):
 
 def _kamrin_koval_variant(parsed, rheo, calibrate_on):
     """Nominal-only K-K closure: A from the calibration system, mu_eff of all systems."""
-    out = {"A": None, "mu_eff": {}, "notes": ""}
+    out = {"A": None, "mu_eff": {}, "reach": {"lower": None, "upper": None}, "notes": ""}
     s = parsed.get(calibrate_on)
     if s is None or s["problems"]:
         out["notes"] = f"system {calibrate_on} unusable"
         return out
+    # the mu_eff this closure can give the calibration system over the whole A range
+    try:
+        ends = [solve_cell(rheo[s["f_lo"]], rheo[s["f_up"]], s["y_int"], s["Ly"], 10 ** a, s["inertia"],
+                           closure="kamrin_koval")["tau"] for a in LOG_A_RANGE]
+        out["reach"] = {"lower": min(ends), "upper": max(ends)}
+    except (SolveError, ValueError):
+        pass
     try:
         A = calibrate_A(s["mu_eff"][0], s, rheo, closure="kamrin_koval")
     except (CalibrationError, SolveError, ValueError) as exc:
