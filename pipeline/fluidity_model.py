@@ -33,6 +33,7 @@ Contents
 * ``LocalRheology`` / ``local_rheology``   mu(I) of one material from the critical series
 * ``solve_cell``                           finite-volume steady state for given A and I_glob
 * ``calibrate_A`` / ``calibrate_A_global`` the one free constant
+* ``lever_rule``                           parameter-free tau from a measured profile and mu(I)
 * ``predict``                              the values-stage API (null entries and notes, never raises)
 """
 from __future__ import annotations

@@ -4,7 +4,8 @@
 
 reads ``R/P/tables/`` (the CSV tables, critical.json, provenance.json),
 runs the cos/cosh fits of the two-material profiles, the derived findings,
-the nonlocal model and the comparison with the paper's numbers, and writes
+the nonlocal model, the fluidity model (with the measured μ(I)), the two
+models side by side and the comparison with the paper's numbers, and writes
 ``R/P/values.json``, validated against ``pipeline/values.schema.json``
 (every field documented there: meaning, unit, origin).  Any failing step
 raises: nothing becomes a silent null.
