@@ -206,7 +206,8 @@ def synthetic_fluidity_inputs(A_true, I_glob=2e-3, n_layers=30, noise=0.02, mu_e
         clean = fm.layer_average(sol, y_frac * LY)
         err = noise * np.ones(n_layers)
         noisy = clean + err * rng.standard_normal(n_layers)
-        truth[name] = {"tau": sol["tau"], "layers": clean, "chi2": float(np.sum(((noisy - clean) / err) ** 2))}
+        chi2 = float(np.sum(((noisy - clean) / err) ** 2)) if noise > 0 else 0.0
+        truth[name] = {"tau": sol["tau"], "layers": clean, "chi2": chi2}
         systems[name] = {
             "friction_lower": f_lo, "friction_upper": f_up, "interface": frac, "Ly": LY, "inertia": I_glob,
             "mu_eff": {"mean": sol["tau"] + mu_err * rng.standard_normal(), "err": mu_err},
