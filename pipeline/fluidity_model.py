@@ -166,13 +166,16 @@ def local_rheology(mu_crit, points=None, slope=None):
     pooled = _pool_adjacent_violators(mu, w)
     if np.any(np.abs(pooled - mu) > 0):
         notes.append("measured mu(I) not increasing: adjacent points pooled")
+    # a pooled block becomes one node at the weighted mean of its I (a flat
+    # segment would make I_loc(tau) ill-defined)
+    starts = np.flatnonzero(np.concatenate([[True], np.diff(pooled) != 0]))
+    blocks = np.split(np.arange(I.size), starts[1:])
+    I = np.array([np.average(I[b], weights=w[b]) for b in blocks])
+    pooled = np.array([pooled[b[0]] for b in blocks])
     keep = pooled > mu_crit
     if not keep.all():
         notes.append(f"{int(np.sum(~keep))} point(s) not above mu_crit dropped")
     I, pooled = I[keep], pooled[keep]
-    # equal pooled values make a flat segment: keep the first of each run
-    _, first = np.unique(pooled, return_index=True)
-    I, pooled = I[np.sort(first)], pooled[np.sort(first)]
     if I.size == 0:
         if slope is None or not (math.isfinite(slope) and slope > 0):
             raise ValueError("no measured mu(I) point above mu_crit and no positive slope")

@@ -41,7 +41,8 @@ def test_local_rheology_pools_a_decreasing_pair():
     r, notes = fm.local_rheology(0.264, [(1e-3, 0.268, 0.001), (2e-3, 0.266, 0.001), (4e-3, 0.27, 0.001)])
     assert "pooled" in notes[0]
     assert np.all(np.diff(r.mu) > 0)
-    assert r.value(1e-3) == pytest.approx(0.267)
+    assert r.inertia[1] == pytest.approx(1.5e-3)         # the pooled pair: one node at the mean I
+    assert r.value(1.5e-3) == pytest.approx(0.267)
 
 
 # ---------------------------------------------------------------------------
