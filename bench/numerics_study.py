@@ -75,6 +75,11 @@ def study():
     runs = [("I0.005_strict", 5e-3, STRICT_NUMERICS, None, STRICT_DRIVE_5E3)]
     runs += [candidate(5e-3, "pen1e-3", pen), candidate(5e-3, "dt0.03", ["numerics.dt_scale=0.03"])]
     runs += [(n, i, o, "I0.005_strict") for n, i, o, _ in pair(5e-3)]
+    # Tighter stress-rule settings, after the strict reference showed that
+    # the 5e-4 d bound lowers mu_eff (2026-12-18).
+    tight = ["numerics.stress_tolerance=1e-4", "numerics.penetration_tolerance=1e-4"]
+    runs += [candidate(5e-3, "tight", tight),
+             candidate(5e-3, "tight_dt0.025", tight + ["numerics.dt_scale=0.025"])]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict")]
     runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_old")]
