@@ -9,7 +9,10 @@ from pipeline.results_lock import FILE_NAME
 
 
 def start_slow_run(fake_binary, results, *extra):
-    env = dict(os.environ, FAKE_GS_SLEEP="0.1")
+    # Slow enough that the two runs started after it (each a fresh Python
+    # with SciPy to import, several seconds on a loaded machine) still find
+    # it holding the lock: at 0.1 s it once finished first under load.
+    env = dict(os.environ, FAKE_GS_SLEEP="0.6")
     return subprocess.Popen(
         [sys.executable, "-m", "pipeline", "run", "--profile", "smoke", "--only", "systems",
          "--binary", str(fake_binary), "--results", str(results), "--jobs", "3", *extra],
