@@ -55,16 +55,18 @@ def default_rate(inertia, grains=TABLE_GRAINS):
     """DEFAULT_RATE_BY_INERTIA at `inertia` (log-log interpolation, constant
     outside the table), times the size factor for more than TABLE_GRAINS."""
     size_factor = max(1.0, grains / TABLE_GRAINS) ** SIZE_EXPONENT
+    return _table_rate(inertia) * size_factor
+
+
+def _table_rate(inertia):
     table = DEFAULT_RATE_BY_INERTIA
     if not inertia or inertia <= table[0][0]:
-        return table[0][1] * size_factor
-    if inertia >= table[-1][0]:
-        return table[-1][1] * size_factor
+        return table[0][1]
     for (i0, r0), (i1, r1) in zip(table, table[1:]):
         if inertia <= i1:
             t = math.log(inertia / i0) / math.log(i1 / i0)
-            return math.exp(math.log(r0) + t * math.log(r1 / r0)) * size_factor
-    return table[-1][1] * size_factor
+            return math.exp(math.log(r0) + t * math.log(r1 / r0))
+    return table[-1][1]
 
 
 def _default_for(run):

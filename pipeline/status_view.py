@@ -114,10 +114,9 @@ def estimate_lines(to_run, finished, threads):
                  f"(local executor; the work shared over the cores, or the longest run, "
                  f"{longest / 3600:.2g} h, if that is longer)")
     groups = requests_by_array(to_run, SlurmOptions(threads=threads), rate)
-    requested = sum(cost.requested_seconds_all_slices(job.cost, rate(job.run))
-                    for job in to_run)
-    sliced = sum(cost.requested_seconds_all_slices(job.cost, rate(job.run))
-                 > cost.MAX_TIME_REQUEST for job in to_run)
+    slices = [cost.requested_seconds_all_slices(job.cost, rate(job.run)) for job in to_run]
+    requested = sum(slices)
+    sliced = sum(s > cost.MAX_TIME_REQUEST for s in slices)
     arrays = "; ".join(f"{len(jobs)} x --time={wall} --mem={mem}"
                        for (wall, mem), jobs in sorted(groups.items()))
     lines.append(f"on Slurm (--threads {threads}): {len(to_run)} array task(s) in "
