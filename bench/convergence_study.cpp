@@ -70,6 +70,35 @@ int main(int argc, char** argv) {
     while (sim.strain() < 0.2) sim.advance();
 
     std::vector<Candidate> candidates;
+    if (argc > 3 && std::string(argv[3]) == "cg") {
+        for (int k : {10, 20, 50, 100, 200, 500})
+            for (bool cg : {false, true}) {
+                StoppingCriterion s = impulse(1e-15, k);
+                s.conjugate_gradient = cg;
+                char buf[64];
+                std::snprintf(buf, sizeof buf, "%d sweeps, %s", k, cg ? "conjugate gradient" : "Gauss-Seidel");
+                candidates.push_back({buf, s});
+            }
+        for (double t : {1e-3, 1e-4})
+            for (bool cg : {false, true}) {
+                StoppingCriterion s = impulse(t, 5000);
+                s.conjugate_gradient = cg;
+                char buf[64];
+                std::snprintf(buf, sizeof buf, "impulse %.0e, %s", t, cg ? "conjugate gradient" : "Gauss-Seidel");
+                candidates.push_back({buf, s});
+            }
+        for (double t : {1e-3, 1e-4})
+            for (double p : {5e-4, 3e-4, 2e-4, 1e-4})
+                for (bool cg : {false, true}) {
+                    StoppingCriterion s = stress(t, p, d);
+                    s.max_sweeps = 2000;
+                    s.conjugate_gradient = cg;
+                    char buf[80];
+                    std::snprintf(buf, sizeof buf, "stress %.0e, penetration %.0e d, %s", t, p,
+                                  cg ? "conjugate gradient" : "Gauss-Seidel");
+                    candidates.push_back({buf, s});
+                }
+    } else {
     for (double t : {1e-2, 3e-3, 1e-3, 1e-4}) {
         char buf[64];
         std::snprintf(buf, sizeof buf, "impulse %.0e", t);
@@ -81,6 +110,7 @@ int main(int argc, char** argv) {
             std::snprintf(buf, sizeof buf, "stress %.0e, penetration %.0e d", t, p);
             candidates.push_back({buf, stress(t, p, d)});
         }
+    }
     const int m = static_cast<int>(candidates.size());
     std::vector<double> sweeps(m, 0), mean_yy(m, 0), mean_xy(m, 0), max_yy(m, 0), max_xy(m, 0),
         overlap(m, 0);

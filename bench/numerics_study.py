@@ -80,6 +80,11 @@ def study():
     tight = ["numerics.stress_tolerance=1e-4", "numerics.penetration_tolerance=1e-4"]
     runs += [candidate(5e-3, "tight", tight),
              candidate(5e-3, "tight_dt0.025", tight + ["numerics.dt_scale=0.025"])]
+    # The non-smooth conjugate gradient over the same sweeps (2026-12-18):
+    # with the default rule, and with the stress tolerance at 1e-4.
+    cg = ['numerics.acceleration="conjugate_gradient"']
+    runs += [candidate(5e-3, "cg", cg),
+             candidate(5e-3, "cg_stress1e-4", cg + ["numerics.stress_tolerance=1e-4"])]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict")]
     runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_old")]

@@ -86,6 +86,17 @@ int main(int argc, char** argv) {
     const char* steps_env = std::getenv("GRANULAR_BENCH_STEPS");
     const int steps = steps_env ? std::atoi(steps_env) : 100;
     const int warm_steps = 10;
+    // A third variant to compare, as ';'-separated config overrides, e.g.
+    // GRANULAR_BENCH_CANDIDATE='numerics.acceleration="conjugate_gradient"'.
+    std::vector<std::string> candidate_overrides;
+    std::string candidate_label;
+    if (const char* env = std::getenv("GRANULAR_BENCH_CANDIDATE")) {
+        candidate_label = env;
+        std::string rest = env;
+        for (std::size_t at; (at = rest.find(';')) != std::string::npos; rest.erase(0, at + 1))
+            if (at > 0) candidate_overrides.push_back(rest.substr(0, at));
+        if (!rest.empty()) candidate_overrides.push_back(rest);
+    }
 
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
                 "CPU s | sweeps/step | rows/step | list rebuilds/step | wall s per unit strain "
@@ -106,17 +117,24 @@ int main(int argc, char** argv) {
             const Measurement fresh = measure(text, {}, threads, grains, cell, warm_steps, steps);
             const Measurement old =
                 measure(text, kOldNumerics, threads, grains, cell, warm_steps, steps);
-            const Measurement* rows[2] = {&fresh, &old};
-            const char* names[2] = {"new (defaults)", "old (0.2)"};
-            for (int k = 0; k < 2; ++k) {
+            std::vector<const Measurement*> rows = {&fresh, &old};
+            std::vector<std::string> names = {"new (defaults)", "old (0.2)"};
+            Measurement candidate;
+            if (!candidate_overrides.empty()) {
+                candidate = measure(text, candidate_overrides, threads, grains, cell, warm_steps,
+                                    steps);
+                rows.push_back(&candidate);
+                names.push_back(candidate_label);
+            }
+            for (std::size_t k = 0; k < rows.size(); ++k) {
                 const Measurement& m = *rows[k];
                 std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %.3f | %.2f | ",
-                            n, names[k], threads, m.updates_per_second,
+                            n, names[k].c_str(), threads, m.updates_per_second,
                             m.updates_per_second / threads, m.updates_per_cpu_second,
                             m.sweeps_per_step, m.rows_per_step,
                             m.rebuilds_per_step, m.wall_per_strain);
-                if (k == 0) std::printf("%.2f |\n", old.wall_per_strain / fresh.wall_per_strain);
-                else std::printf("1 |\n");
+                if (k == 1) std::printf("1 |\n");
+                else std::printf("%.2f |\n", old.wall_per_strain / m.wall_per_strain);
             }
             std::fflush(stdout);
         }

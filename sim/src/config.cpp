@@ -25,7 +25,7 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"drive", {"pressure", "inertia", "shear_rate", "strain", "transient"}},
         {"numerics",
          {"dt", "dt_scale", "stopping_rule", "stress_tolerance", "penetration_tolerance",
-          "tolerance", "max_sweeps", "skin", "barostat_mass", "overlap_correction",
+          "tolerance", "max_sweeps", "acceleration", "skin", "barostat_mass", "overlap_correction",
           "preparation_time", "threads"}},
         {"output", {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"}},
     };
@@ -317,6 +317,9 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
     require(sweeps >= 1 && sweeps <= b::kMaxSweeps, r,
             "numerics.max_sweeps must be in [1, " + num(b::kMaxSweeps) + "]");
     c.numerics.max_sweeps = static_cast<int>(sweeps);
+    c.numerics.acceleration = r.text("numerics", "acceleration").value_or(c.numerics.acceleration);
+    require(c.numerics.acceleration == "none" || c.numerics.acceleration == "conjugate_gradient", r,
+            "numerics.acceleration must be \"none\" or \"conjugate_gradient\"");
     c.numerics.barostat_mass =
         r.number("numerics", "barostat_mass").value_or(c.numerics.barostat_mass);
     require(c.numerics.barostat_mass >= b::kMinBarostatMass &&
@@ -415,6 +418,7 @@ std::string resolved_toml(const Config& c, bool with_writer_keys) {
       << "\nstress_tolerance = " << c.numerics.stress_tolerance
       << "\npenetration_tolerance = " << c.numerics.penetration_tolerance
       << "\ntolerance = " << c.numerics.tolerance << "\nmax_sweeps = " << c.numerics.max_sweeps
+      << "\nacceleration = \"" << c.numerics.acceleration << "\""
       << "\nskin = " << c.numerics.skin
       << "\nbarostat_mass = " << c.numerics.barostat_mass
       << "\noverlap_correction = " << c.numerics.overlap_correction

@@ -47,6 +47,7 @@ void ContactSolver::SweepSums::add(const SweepSums& o) {
     abs_change += o.abs_change;
     abs_impulse += o.abs_impulse;
     max_violation = std::max(max_violation, o.max_violation);
+    change_norm2 += o.change_norm2;
 }
 
 void ContactSolver::prepare_grain_data(const Grains& grains) {
@@ -124,13 +125,15 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     strip_check_.assign(strips, 0.0);
 }
 
-ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward,
+ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta,
                                                     double dilation_rate, double dt,
                                                     double penetration_tolerance,
                                                     Grains& grains) {
     Vec3* v = grains.velocity.data();
     Vec3* w = grains.spin.data();
     const GrainLever* lever = lever_.data();
+    Vec3* const change = record_changes_ ? sweep_change_.data() : nullptr;
+    Vec3* const direction = direction_.data();
     SweepSums sums;
     const int b = schedule_.begin(strip), e = schedule_.end(strip);
     const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
@@ -139,13 +142,23 @@ ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward,
         const GrainLever& gi = lever[c.i];
         const GrainLever& gj = lever[c.j];
         const Vec3& n = c.normal;
+        Vec3 impulse = c.impulse;
+        if (change) {
+            // Conjugate-gradient move of this row's impulse (see solve());
+            // the grains were moved by the same step before the sweep.
+            const Vec3 move = beta * direction[k];
+            direction[k] = move + change[k];
+            impulse += move;
+        }
         const Vec3 u = relative_velocity(c, v, w, gi, gj, dilation_rate);
         sums.max_violation =
             std::max(sums.max_violation, excess_overlap(c, u.dot(n), dt, penetration_tolerance));
-        const Vec3 r_new = c.law.update(c.impulse, u, n, c.gap_rate);
-        const Vec3 dr = r_new - c.impulse;
+        const Vec3 r_new = c.law.update(impulse, u, n, c.gap_rate);
+        const Vec3 dr = r_new - impulse;
         c.impulse = r_new;
         apply_impulse(c, dr, v, w, gi, gj);
+        if (change) change[k] = dr;
+        sums.change_norm2 += dr.squaredNorm();
         sums.d_syy += dr.y() * c.branch_y;
         sums.d_sxy += dr.x() * c.branch_y;
         sums.abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
@@ -199,6 +212,17 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     const int strips = schedule_.strips;
     const int parities = schedule_.parities();
     const int per_parity = strips / parities;
+    record_changes_ = stop.conjugate_gradient;
+    if (record_changes_) {
+        sweep_change_.assign(rows_.size(), Vec3::Zero());
+        direction_.assign(rows_.size(), Vec3::Zero());
+        grain_direction_.assign(2 * grains.size(), Vec3::Zero());
+        grain_start_.resize(2 * grains.size());
+        for (std::size_t g = 0; g < grains.size(); ++g) {
+            grain_start_[2 * g] = grains.velocity[g];
+            grain_start_[2 * g + 1] = grains.spin[g];
+        }
+    }
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
     {
         // Every thread keeps its own copy of the box velocity and of the
@@ -209,19 +233,65 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         // after barriers that every thread passes only once it has read it.
         double Ly_rate = cell.Ly_rate;
         double stress_yy = syy;
+        // Conjugate gradient: sum |correction|^2 of the last two sweeps, and
+        // the images of the direction in the box velocity and in sum b_y R_y.
+        double norm2_last = 0.0, norm2_before = 0.0;
+        double box_direction = 0.0, box_start = Ly_rate;
+        double stress_direction = 0.0, stress_change_last = 0.0;
         SolveStats local;
         for (int s = 0; s < stop.max_sweeps && !local.converged; ++s) {
             // Alternate the direction so that no contact is always updated first.
             const bool forward = s % 2 == 0;
             SweepSums total;
             SweepSums* sums = strip_sums_.data() + (s % 2) * strips;
+            // Non-smooth conjugate gradient (Fletcher–Reeves on the
+            // Gauss–Seidel map G): a sweep's corrections g = G(x) - x act as
+            // the negative gradient; the direction is p <- beta p + g with
+            // beta = |g|^2 / |g_prev|^2, restarted (beta = 0) when the
+            // corrections grew, and the impulses move by beta p before the
+            // next sweep. The grains, the box and the stress sum are linear
+            // in the impulses, so their images of p follow the same
+            // recursion with g = their change over the last sweep: they are
+            // moved here, once per grain, and each row's impulse is moved in
+            // the sweep just before its local solve (sweep_strip), so the
+            // step costs no extra pass over the rows. At a fixed point of G,
+            // g = 0 and the moves vanish: the solution is the Gauss–Seidel
+            // one. Every row ends a sweep with its own local solve, so the
+            // impulses the solve stops with satisfy the contact law.
+            double beta = 0.0;
+            if (record_changes_ && s >= 1) {
+                if (s >= 2 && norm2_before > 0.0) {
+                    beta = norm2_last / norm2_before;
+                    if (beta > 1.0) beta = 0.0;
+                }
+                Vec3* v = grains.velocity.data();
+                Vec3* w = grains.spin.data();
+#pragma omp for schedule(static)
+                for (int g = 0; g < static_cast<int>(grains.size()); ++g) {
+                    const Vec3 move_v = beta * grain_direction_[2 * g];
+                    const Vec3 move_w = beta * grain_direction_[2 * g + 1];
+                    grain_direction_[2 * g] = move_v + (v[g] - grain_start_[2 * g]);
+                    grain_direction_[2 * g + 1] = move_w + (w[g] - grain_start_[2 * g + 1]);
+                    v[g] += move_v;
+                    w[g] += move_w;
+                    grain_start_[2 * g] = v[g];
+                    grain_start_[2 * g + 1] = w[g];
+                }
+                const double move_box = beta * box_direction;
+                box_direction = move_box + (Ly_rate - box_start);
+                Ly_rate += move_box;
+                box_start = Ly_rate;
+                const double move_stress = beta * stress_direction;
+                stress_direction = move_stress + stress_change_last;
+                stress_yy += move_stress;
+            }
             for (int q = 0; q < parities; ++q) {
                 const int parity = forward ? q : parities - 1 - q;
                 const double dilation_rate = Ly_rate / cell.Ly;
 #pragma omp for schedule(static)
                 for (int t = 0; t < per_parity; ++t) {
                     const int strip = parity + parities * t;
-                    sums[strip] = sweep_strip(strip, forward, dilation_rate, dt,
+                    sums[strip] = sweep_strip(strip, forward, beta, dilation_rate, dt,
                                               stop.penetration_tolerance, grains);
                 }
                 double d_syy = 0.0;
@@ -260,6 +330,9 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                     local.converged = worst <= 0.0;
                 }
             }
+            norm2_before = norm2_last;
+            norm2_last = total.change_norm2;
+            stress_change_last = total.d_syy;
         }
 #pragma omp master
         {

@@ -136,6 +136,7 @@ StoppingCriterion Simulation::stopping_criterion() const {
     stop.penetration_tolerance = n.penetration_tolerance * config_.mean_diameter();
     stop.impulse_tolerance = n.tolerance;
     stop.max_sweeps = n.max_sweeps;
+    stop.conjugate_gradient = n.acceleration == "conjugate_gradient";
     return stop;
 }
 

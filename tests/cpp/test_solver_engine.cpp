@@ -351,3 +351,85 @@ TEST(Threads, OneAndTwoThreadsGiveBitIdenticalRuns) {
     EXPECT_TRUE(same_state(one, two));
     EXPECT_EQ(one.samples().size(), two.samples().size());
 }
+
+namespace {
+
+StoppingCriterion conjugate(StoppingCriterion stop) {
+    stop.conjugate_gradient = true;
+    return stop;
+}
+
+// Largest velocity difference of two solved copies, relative to the largest speed.
+double velocity_difference(const Grains& a, const Grains& b) {
+    double scale = 0.0, worst = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        scale = std::max(scale, b.velocity[i].norm());
+        worst = std::max(worst, (a.velocity[i] - b.velocity[i]).norm());
+    }
+    return worst / scale;
+}
+
+}  // namespace
+
+TEST(ConjugateGradient, FrictionlessSolveReachesTheGaussSeidelSolution) {
+    // The frictionless step has one solution in the velocities: the
+    // accelerated iteration must find the state plain Gauss–Seidel finds.
+    const Simulation& sim = sheared_packing(0.0);
+    auto [solver, g, cell, baro] = step_problem(sim);
+    StepProblem plain = step_problem(sim);
+    const SolveStats a = solver.solve(cell, g, baro, sim.dt(), conjugate(impulse_rule(1e-13, 200000)));
+    const SolveStats b =
+        plain.solver.solve(plain.cell, plain.g, baro, sim.dt(), impulse_rule(1e-13, 200000));
+    ASSERT_TRUE(a.converged);
+    ASSERT_TRUE(b.converged);
+    EXPECT_LT(velocity_difference(g, plain.g), 1e-6);
+    EXPECT_NEAR(cell.Ly_rate, plain.cell.Ly_rate, 1e-6 * std::abs(plain.cell.Ly_rate) + 1e-12);
+    EXPECT_LT(solver.fixed_point_residual(cell, g), 1e-8);
+}
+
+TEST(ConjugateGradient, FrictionalSolveIsAFixedPointOfEveryLocalSolve) {
+    // The moves leave the cone unprojected; the solve must still stop on
+    // impulses that every local solve leaves unchanged.
+    const Simulation& sim = sheared_packing(0.3);
+    auto [solver, g, cell, baro] = step_problem(sim);
+    const SolveStats st = solver.solve(cell, g, baro, sim.dt(), conjugate(impulse_rule(1e-12, 200000)));
+    ASSERT_TRUE(st.converged);
+    EXPECT_LT(solver.fixed_point_residual(cell, g), 1e-8);
+    for (const ContactRow& c : solver.rows()) {
+        const double rn = c.impulse.dot(c.normal);
+        ASSERT_GE(rn, 0.0);
+        EXPECT_LE((c.impulse - rn * c.normal).norm(), c.law.friction * rn * (1.0 + 1e-12) + 1e-300);
+    }
+}
+
+TEST(ConjugateGradient, NeedsFewerSweepsThanGaussSeidel) {
+    // The point of the acceleration, on a dense frictional packing from a
+    // cold start, at the tolerances a run uses and a tight one.
+    const Simulation& sim = sheared_packing(0.3);
+    for (double tolerance : {1e-4, 1e-8}) {
+        StepProblem plain = step_problem(sim), fast = step_problem(sim);
+        const SolveStats gs =
+            plain.solver.solve(plain.cell, plain.g, plain.baro, sim.dt(), impulse_rule(tolerance, 200000));
+        const SolveStats cg = fast.solver.solve(fast.cell, fast.g, fast.baro, sim.dt(),
+                                                conjugate(impulse_rule(tolerance, 200000)));
+        ASSERT_TRUE(gs.converged);
+        ASSERT_TRUE(cg.converged);
+        EXPECT_LT(cg.sweeps, 0.8 * gs.sweeps) << "tolerance " << tolerance << ": " << cg.sweeps << " against " << gs.sweeps;
+    }
+}
+
+TEST(ConjugateGradient, OneAndTwoThreadsGiveBitIdenticalRuns) {
+    StoppingCriterion stop;
+    stop.penetration_tolerance = 5e-4 * sheared_packing(0.3).config().mean_diameter();
+    stop = conjugate(stop);
+    auto run = [&](int threads) {
+        Simulation sim = sheared_packing(0.3);
+        sim.set_threads(threads);
+        sim.set_stopping_criterion(stop);
+        for (int s = 0; s < 25; ++s) sim.advance();
+        return sim;
+    };
+    const Simulation one = run(1), two = run(2);
+    ASSERT_GE(two.solver().schedule().strips, 4);
+    EXPECT_TRUE(same_state(one, two));
+}

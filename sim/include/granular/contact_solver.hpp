@@ -71,6 +71,9 @@ struct StoppingCriterion {
     double penetration_tolerance = 0.0;  // length; <= 0: not checked
     double impulse_tolerance = 1e-3;
     int max_sweeps = 500;
+    // Non-smooth conjugate gradient over the Gauss–Seidel map (see solve()):
+    // same fixed point, fewer sweeps on a dense packing.
+    bool conjugate_gradient = false;
 };
 
 struct SolveStats {
@@ -130,9 +133,10 @@ private:
         double d_syy = 0.0, d_sxy = 0.0;        // change of sum b_y R_y, sum b_y R_x
         double abs_change = 0.0, abs_impulse = 0.0;
         double max_violation = 0.0;             // excess overlap after the step, before each update
+        double change_norm2 = 0.0;              // sum |dR|^2 (conjugate gradient)
         void add(const SweepSums& o);
     };
-    SweepSums sweep_strip(int strip, bool forward, double dilation_rate, double dt,
+    SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
                           double penetration_tolerance, Grains& grains);
     // Largest excess overlap of a strip's rows on the current velocities.
     double verify_strip(int strip, double dilation_rate, double dt, double penetration_tolerance,
@@ -149,6 +153,13 @@ private:
     };
     std::vector<GrainLever> lever_;
     std::vector<SweepSums> strip_sums_;
+    // Conjugate gradient: each row's impulse change in the last sweep, and
+    // the search direction, indexed like rows_.
+    std::vector<Vec3> sweep_change_, direction_;
+    // ... and per grain (velocity, spin interleaved): the direction's image
+    // and the velocities at the start of the last sweep.
+    std::vector<Vec3> grain_direction_, grain_start_;
+    bool record_changes_ = false;
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
