@@ -85,8 +85,14 @@ def study():
     cg = ['numerics.acceleration="conjugate_gradient"']
     runs += [candidate(5e-3, "cg", cg),
              candidate(5e-3, "cg_stress1e-4", cg + ["numerics.stress_tolerance=1e-4"])]
+    # ... and with a tighter overlap bound (after the slack for contacts at
+    # their corrected overlap, kCorrectedOverlapSlack).
+    runs += [candidate(5e-3, f"cg_stress1e-4_pen{p:g}",
+                       cg + ["numerics.stress_tolerance=1e-4", f"numerics.penetration_tolerance={p:g}"])
+             for p in (2e-4, 1e-4)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
-    runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict")]
+    runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
+             candidate(5e-2, "cg", cg)]
     runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_old")]
     runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None)]
     runs += [("I0.05_old", 5e-2, OLD_NUMERICS, "I0.05_strict")]

@@ -8,12 +8,15 @@ namespace granular {
 namespace {
 
 // Overlap a contact would end the step with, beyond what is allowed: the
-// tolerance, or the overlap it is corrected to if it started deeper.
+// tolerance, or the overlap it is corrected to (plus a slack, see
+// kCorrectedOverlapSlack) if it started deeper.
 inline double excess_overlap(const ContactRow& c, double un, double dt,
                              double penetration_tolerance) {
     const double overlap_after = -(c.gap + dt * un);
     const double corrected_to = std::max(0.0, dt * c.gap_rate - c.gap);
-    return overlap_after - std::max(penetration_tolerance, corrected_to);
+    return overlap_after -
+           std::max(penetration_tolerance,
+                    corrected_to + kCorrectedOverlapSlack * penetration_tolerance);
 }
 
 // Relative velocity of the contact points (i minus j's image), with the

@@ -200,7 +200,10 @@ TEST(StoppingRule, StressRuleLeavesNoOverlapAboveTheTolerance) {
     for (const ContactRow& c : solver.rows()) {
         const double overlap_after = -(c.gap + dt * contact_velocity(c, g, cell).dot(c.normal));
         const double corrected_to = std::max(0.0, dt * c.gap_rate - c.gap);
-        EXPECT_LE(overlap_after, std::max(stop.penetration_tolerance, corrected_to) + 1e-12)
+        EXPECT_LE(overlap_after,
+                  std::max(stop.penetration_tolerance,
+                           corrected_to + kCorrectedOverlapSlack * stop.penetration_tolerance) +
+                      1e-12)
             << "gap " << c.gap << ", corrected to " << corrected_to;
         contacts_checked += c.impulse.isZero(0.0) ? 0 : 1;
     }

@@ -65,6 +65,13 @@ enum class StoppingRule {
     Impulse,
 };
 
+// A contact that started the step deeper than it is corrected to sits, once
+// solved, exactly at its corrected overlap: the iteration only approaches that
+// from either side, so the bound allows it this fraction of the tolerance
+// above it (without it a tolerance below the deepest corrected overlap is
+// never met, and every step runs to max_sweeps).
+inline constexpr double kCorrectedOverlapSlack = 0.1;
+
 struct StoppingCriterion {
     StoppingRule rule = StoppingRule::Stress;
     double stress_tolerance = 1e-3;
