@@ -35,10 +35,11 @@ transient = {transient}
 
 # The numerics of simulator 0.2, as overrides of the current binary's keys.
 OLD_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3",
-                "numerics.dt_scale=0.05", "numerics.skin=0"]
+                "numerics.dt_scale=0.05", "numerics.skin=0", 'numerics.acceleration="none"']
 # The strict reference the engine issue asks for: old rule at 1e-4, dt 0.025 t0.
 STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4",
-                   "numerics.max_sweeps=5000", "numerics.dt_scale=0.025", "numerics.skin=0"]
+                   "numerics.max_sweeps=5000", "numerics.dt_scale=0.025", "numerics.skin=0",
+                   'numerics.acceleration="none"']
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
@@ -90,6 +91,12 @@ def study():
     runs += [candidate(5e-3, f"cg_stress1e-4_pen{p:g}",
                        cg + ["numerics.stress_tolerance=1e-4", f"numerics.penetration_tolerance={p:g}"])
              for p in (2e-4, 1e-4)]
+    # The impulse rule with the conjugate gradient, and the strict reference
+    # solved with it (same rule and dt, same fixed point, other trajectory).
+    runs += [candidate(5e-3, f"cg_impulse{t:g}",
+                       cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={t:g}"])
+             for t in (1e-3, 3e-4)]
+    runs += [("I0.005_strict_cg", 5e-3, STRICT_NUMERICS + cg, "I0.005_strict", STRICT_DRIVE_5E3)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

@@ -6,7 +6,8 @@
 // establish its warm start, and is timed over the next steps:
 //   - "new": the default numerics;
 //   - "old": the numerics of simulator 0.2 selected by config keys on this
-//     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin);
+//     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin,
+//     plain Gauss–Seidel);
 // each with 1 and 2 threads. Printed per variant: contact updates per second
 // inside the sweep (rows x sweeps / solver wall time), per core, and per
 // second of processor time (which a loaded machine disturbs less), sweeps
@@ -37,7 +38,7 @@ std::string base_config(int n) {
 // The numerics of simulator 0.2, as overrides of this binary's keys.
 const std::vector<std::string> kOldNumerics = {
     "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
-    "numerics.skin=0"};
+    "numerics.skin=0", "numerics.acceleration=\"none\""};
 
 struct Measurement {
     double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;

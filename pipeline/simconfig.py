@@ -44,6 +44,7 @@ KEY_TYPES = {
         "penetration_tolerance": FLOAT,
         "tolerance": FLOAT,
         "max_sweeps": INT,
+        "acceleration": STRING,
         "skin": FLOAT,
         "barostat_mass": FLOAT,
         "overlap_correction": FLOAT,

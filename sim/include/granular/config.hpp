@@ -52,9 +52,9 @@ struct NumericsConfig {
     double tolerance = 1e-3;              // impulse rule: sum|dR| / sum|R| per sweep
     int max_sweeps = 500;
     // "conjugate_gradient": non-smooth conjugate gradient over the
-    // Gauss–Seidel sweeps (same fixed point, fewer sweeps); "none": plain
-    // Gauss–Seidel (versions <= 0.3).
-    std::string acceleration = "none";
+    // Gauss–Seidel sweeps (same fixed point, fewer sweeps; BENCHMARKS.md);
+    // "none": plain Gauss–Seidel (versions <= 0.3).
+    std::string acceleration = "conjugate_gradient";
     double skin = 0.1;  // Verlet skin, in mean diameters (0: new list every step)
     double barostat_mass = 0.1;
     double overlap_correction = 0.2;
