@@ -95,7 +95,7 @@ def study():
     # solved with it (same rule and dt, same fixed point, other trajectory).
     runs += [candidate(5e-3, f"cg_impulse{t:g}",
                        cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={t:g}"])
-             for t in (1e-3, 3e-4)]
+             for t in (3e-3, 1e-3, 3e-4)]
     runs += [("I0.005_strict_cg", 5e-3, STRICT_NUMERICS + cg, "I0.005_strict", STRICT_DRIVE_5E3)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),

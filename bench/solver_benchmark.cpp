@@ -8,12 +8,14 @@
 //   - "old": the numerics of simulator 0.2 selected by config keys on this
 //     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin,
 //     plain Gauss–Seidel);
+//   - "0.3": the default numerics without the conjugate gradient;
 // each with 1 and 2 threads. Printed per variant: contact updates per second
 // inside the sweep (rows x sweeps / solver wall time), per core, and per
 // second of processor time (which a loaded machine disturbs less), sweeps
 // per step, rows per step, wall seconds per unit strain, and the ratio of the
-// old variant's wall time per unit strain to the new one's at the same thread
-// count, all measured in this one run (the machine is shared: compare ratios).
+// old variant's wall time per unit strain to each variant's at the same
+// thread count, all measured in this one run (the machine is shared: compare
+// ratios). GRANULAR_BENCH_CANDIDATE adds a variant of one's own.
 #include "granular/config.hpp"
 #include "granular/simulation.hpp"
 #include "granular/thread_policy.hpp"
@@ -39,6 +41,8 @@ std::string base_config(int n) {
 const std::vector<std::string> kOldNumerics = {
     "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
     "numerics.skin=0", "numerics.acceleration=\"none\""};
+// Simulator 0.3: today's stopping rule without the conjugate gradient.
+const std::vector<std::string> kPlainGaussSeidel = {"numerics.acceleration=\"none\""};
 
 struct Measurement {
     double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;
@@ -87,8 +91,8 @@ int main(int argc, char** argv) {
     const char* steps_env = std::getenv("GRANULAR_BENCH_STEPS");
     const int steps = steps_env ? std::atoi(steps_env) : 100;
     const int warm_steps = 10;
-    // A third variant to compare, as ';'-separated config overrides, e.g.
-    // GRANULAR_BENCH_CANDIDATE='numerics.acceleration="conjugate_gradient"'.
+    // One more variant to compare, as ';'-separated config overrides, e.g.
+    // GRANULAR_BENCH_CANDIDATE='numerics.stress_tolerance=1e-4'.
     std::vector<std::string> candidate_overrides;
     std::string candidate_label;
     if (const char* env = std::getenv("GRANULAR_BENCH_CANDIDATE")) {
@@ -101,7 +105,7 @@ int main(int argc, char** argv) {
 
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
                 "CPU s | sweeps/step | rows/step | list rebuilds/step | wall s per unit strain "
-                "| old/new |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "| old / this |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int n : sizes) {
         const std::string text = base_config(n);
         Simulation prep(parse_config(text, "benchmark", {"numerics.preparation_time=40"}));
@@ -116,10 +120,13 @@ int main(int argc, char** argv) {
         for (int threads : {1, 2}) {
             std::fprintf(stderr, "bench: N = %d, %d thread(s) ...\n", n, threads);
             const Measurement fresh = measure(text, {}, threads, grains, cell, warm_steps, steps);
+            const Measurement plain =
+                measure(text, kPlainGaussSeidel, threads, grains, cell, warm_steps, steps);
             const Measurement old =
                 measure(text, kOldNumerics, threads, grains, cell, warm_steps, steps);
-            std::vector<const Measurement*> rows = {&fresh, &old};
-            std::vector<std::string> names = {"new (defaults)", "old (0.2)"};
+            std::vector<const Measurement*> rows = {&fresh, &plain, &old};
+            std::vector<std::string> names = {"new (defaults)", "0.3 (no conjugate gradient)",
+                                              "old (0.2)"};
             Measurement candidate;
             if (!candidate_overrides.empty()) {
                 candidate = measure(text, candidate_overrides, threads, grains, cell, warm_steps,
@@ -134,7 +141,7 @@ int main(int argc, char** argv) {
                             m.updates_per_second / threads, m.updates_per_cpu_second,
                             m.sweeps_per_step, m.rows_per_step,
                             m.rebuilds_per_step, m.wall_per_strain);
-                if (k == 1) std::printf("1 |\n");
+                if (k == 2) std::printf("1 |\n");
                 else std::printf("%.2f |\n", old.wall_per_strain / m.wall_per_strain);
             }
             std::fflush(stdout);
