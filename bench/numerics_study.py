@@ -100,8 +100,9 @@ def study():
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
-    runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_old")]
-    runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, None)]
+    runs += [("I0.0005_strict", 5e-4, STRICT_NUMERICS, None)]
+    runs += [candidate(5e-4, "pen1e-3", pen), ("I0.0005_new", 5e-4, [], "I0.0005_strict")]
+    runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, "I0.0005_strict")]
     runs += [("I0.05_old", 5e-2, OLD_NUMERICS, "I0.05_strict")]
     runs += [dt_run(5e-3, 0.1), dt_run(5e-3, 0.025), dt_run(5e-4, 0.1), dt_run(5e-4, 0.025)]
     return runs
