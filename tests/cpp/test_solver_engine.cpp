@@ -210,6 +210,25 @@ TEST(StoppingRule, StressRuleLeavesNoOverlapAboveTheTolerance) {
     EXPECT_GT(contacts_checked, 200);
 }
 
+TEST(StoppingRule, BoundBelowTheCorrectedOverlapsIsStillMet) {
+    // Contacts that start deeper than the bound end, once solved, exactly at
+    // their corrected overlap; the bound must still be met (it allows them
+    // kCorrectedOverlapSlack of the tolerance above it) instead of holding
+    // every step to max_sweeps.
+    const Simulation& sim = sheared_packing(0.3);
+    auto [solver, g, cell, baro] = step_problem(sim);
+    StoppingCriterion stop;
+    stop.rule = StoppingRule::Stress;
+    stop.stress_tolerance = 1e-3;
+    stop.max_sweeps = 20000;
+    int deeper = 0;
+    for (const ContactRow& c : solver.rows()) deeper += -c.gap > 4e-5 * sim.config().mean_diameter();
+    stop.penetration_tolerance = 1e-5 * sim.config().mean_diameter();
+    ASSERT_GT(deeper, 5) << "the packing has no overlaps deeper than the corrected bound";
+    const SolveStats st = solver.solve(cell, g, baro, sim.dt(), stop);
+    EXPECT_TRUE(st.converged) << st.sweeps << " sweeps";
+}
+
 TEST(StoppingRule, EachRuleStopsAtTheFirstSweepThatMeetsIt) {
     const Simulation& sim = sheared_packing(0.3);
     const ContactSolver built = rows_of(sim, 0.05);
