@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from figures import FIGURES
+from pipeline.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
@@ -393,6 +394,10 @@ def provenance(profile: str, values: dict) -> str:
         "RunMaxOverlap": value_tex(runs["max_overlap"], 2),
         "RunMeanSweeps": value_tex(runs["mean_sweeps"]),
         "RunSimulatorVersions": latex_escape(runs["simulator_version"]),
+        "RunOrderedCount": str(len(runs["ordered_runs"])),
+        "RunOrderedQSix": fmt_value(ORDERED_Q6),
+        "RunOrderedSystemsCount": str(sum(r.startswith("systems/") for r in runs["ordered_runs"])),
+        "RunBondFactor": fmt_value(NEIGHBOUR_FACTOR),
         "ValuesOrigin": (r"values.json from the tables in \texttt{" + latex_escape(at(values, "tables"))
                          + "} (profile " + rf"\texttt{{{latex_escape(at(values, 'profile'))}}})"),
     }

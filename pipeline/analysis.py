@@ -6,6 +6,8 @@ Writes into ``<results>/<profile>/tables/``:
   snapshot.csv, snapshot.json   one inertia-series configuration (figure 1)
   contacts.csv              its force-carrying contacts (the same, final frame)
   critical.json             Φ_crit, μ_crit, ... per material, from linear fits
+                            (runs whose final frame is ordered, q6 above
+                            ordering.ORDERED_Q6, are left out of the fits)
   provenance.json           profile, simulator version and the runs used
 Only the runs the profile asks for (same config, same simulator version) are
 read, so stale folders lying around can never leak into a table.
@@ -17,7 +19,7 @@ import pathlib
 import shutil
 import tomllib
 
-from . import cache, runsets
+from . import cache, ordering, runsets
 from .extrapolate import FitError, fit_line, select_small_x
 
 MEASURED_WITH_ERRORS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
@@ -119,17 +121,36 @@ def run_rows(finished, set_name, profile_root):
         row = {column: run.inputs.get(column) for column in INPUT_COLUMNS[set_name]}
         row["run_dir"] = str(paths.final.relative_to(profile_root))
         row.update(summary_values(summary))
+        row["q6"] = final_frame_q6(paths.final)
         rows.append(row)
     rows.sort(key=ROW_ORDER[set_name])
     return rows
+
+
+def final_frame_q6(run_dir):
+    """Bond order Q6 of a run's final frame (None without trajectory.xyz)."""
+    path = pathlib.Path(run_dir) / "trajectory.xyz"
+    if not path.is_file():
+        return None
+    try:
+        return ordering.final_frame_q6(path)
+    except ordering.OrderingError as error:
+        raise AnalysisError(f"{path}: {error}") from None
 
 
 def critical_entry(rows, fit_settings):
     """Intercepts and slopes of the small-I fits for one material's rows.
 
     Points are chosen by their *target* I (what the profile and fit_I_max
-    name) but fitted at the *measured* I.
+    name) but fitted at the *measured* I. Runs that ended ordered (crystallised
+    monodisperse cells, ordering.py) describe another state and are left out;
+    they are listed in ``excluded_ordered``.
     """
+    excluded = sorted(row["run_dir"] for row in rows if ordering.is_ordered(row.get("q6")))
+    rows = [row for row in rows if not ordering.is_ordered(row.get("q6"))]
+    if len(rows) < 2:
+        raise FitError(f"fewer than 2 disordered runs ({len(excluded)} ordered: "
+                       f"{', '.join(excluded)})")
     targets = [row["inertia_target"] for row in rows]
     measured = [row["inertia"] if row["inertia"] is not None else row["inertia_target"]
                 for row in rows]
@@ -151,6 +172,7 @@ def critical_entry(rows, fit_settings):
     entry["fit_I_max"] = max(targets[i] for i in chosen)
     entry["fit_inertia"] = sorted(measured[i] for i in chosen)
     entry["fit_runs"] = sorted(rows[i]["run_dir"] for i in chosen)
+    entry["excluded_ordered"] = excluded
     return entry
 
 
@@ -253,7 +275,7 @@ def analyse(profile, version, results_root, allow_missing=False):
     for set_name, file_name in TABLE_NAMES.items():
         rows = run_rows(finished, set_name, profile_root)
         rows_by_set[set_name] = rows
-        columns = list(INPUT_COLUMNS[set_name]) + ["run_dir"] + summary_columns()
+        columns = list(INPUT_COLUMNS[set_name]) + ["run_dir"] + summary_columns() + ["q6"]
         write_csv(tables / file_name, columns, rows)
 
     for run, paths, _ in finished:

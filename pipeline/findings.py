@@ -17,7 +17,7 @@ EXCESS_FRICTIONS = (0.1, 0.2, 0.5)
 CRIT_FIELDS = ("phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit",
                "slope_phi", "slope_mu", "slope_sxx_syy", "slope_szz_syy")
 CRIT_FIT_INFO = ("friction", "dispersity", "n_fit_points", "fit_I_max", "fit_inertia",
-                 "reduced_chi2")
+                 "reduced_chi2", "excluded_ordered")
 
 
 def _cell(table: Table, i: int, name: str):

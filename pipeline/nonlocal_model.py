@@ -678,7 +678,13 @@ def _prediction_entry(s, ell_nom, ell_samples, samples):
     if not math.isfinite(ell_nom):
         return entry
     mu_lo, mu_up = s["mu_lo"][0], s["mu_up"][0]
-    sol = solve_analytic(mu_lo, mu_up, s["y_int"], s["Ly"], ell_nom)
+    try:
+        sol = solve_analytic(mu_lo, mu_up, s["y_int"], s["Ly"], ell_nom)
+    except OverflowError:
+        # ell so short against the cell that cosh(k h / 2) leaves the double
+        # range (calibrations on data that are not physics, e.g. the smoke
+        # profile): the model makes no prediction rather than a crash.
+        return entry
     mc = _model_outputs(samples["mu_lo"], samples["mu_up"], s["y_int"], s["Ly"], ell_samples)
     for k in ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up"):
         entry[k] = _stat(sol["tau"] if k == "mu_eff" else sol[k], mc[k])

@@ -18,7 +18,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 
-from . import findings, fluidity_model, model_comparison, nonlocal_model, paper_comparison
+from . import findings, fluidity_model, model_comparison, nonlocal_model, ordering, paper_comparison
 from .measured import jsonable
 from .profile_fits import fit_system
 from .tables import SYSTEMS, Tables, load_tables
@@ -85,7 +85,10 @@ def run_statistics(tables: Tables) -> dict:
     overlap = np.concatenate([t.get("max_overlap") for t in runs])
     sweeps = np.concatenate([t.get("mean_sweeps") for t in runs])
     prov = tables.provenance
+    ordered = sorted(str(d) for t in runs if "run_dir" in t
+                     for d, q in zip(t["run_dir"], t.get("q6")) if ordering.is_ordered(q))
     return {"count": int(wall.size), "wall_hours": float(np.sum(wall)) / 3600.0,
+            "ordered_runs": ordered,
             "max_overlap": float(np.max(overlap)), "mean_sweeps": float(np.mean(sweeps)),
             "simulator_version": prov["simulator_version"],
             "missing_runs": prov["missing_runs"],

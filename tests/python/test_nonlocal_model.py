@@ -294,3 +294,14 @@ def test_predict_nan_mu_crit_errors_are_treated_as_exact():
     _assert_strict_json(out)
     assert "treated as exact" in out["systems"]["A"]["notes"]
     assert out["calibrations"]["A"]["ell"]["mean"] == pytest.approx(1.5, rel=1e-6)
+
+
+def test_a_length_too_short_for_the_cell_gives_no_prediction_not_a_crash():
+    # cosh(k h / 2) beyond the double range: the smoke profile's junk data
+    # calibrated such an ell once (2026-12-18) and `pipeline values` crashed.
+    import numpy as np
+    s = {"mu_lo": (0.26, 0.001), "mu_up": (0.31, 0.001), "y_int": 20.0, "Ly": 40.0,
+         "y": np.array([]), "r": np.array([])}
+    samples = {"mu_lo": np.full(4, 0.26), "mu_up": np.full(4, 0.31)}
+    entry = nm._prediction_entry(s, 1e-4, np.full(4, 1e-4), samples)
+    assert entry["mu_eff"]["mean"] is None and entry["profile"] is None

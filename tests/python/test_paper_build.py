@@ -120,6 +120,8 @@ def test_variables_come_from_plain_key_paths(synthetic_stage):
         p.read_text() for p in (PAPER / "sections").glob("*.tex"))))
     generated = set(names) | {"ProfileName", "GitDescribe", "BuildDate", "RunCount", "RunWallHours",
                               "RunMaxOverlap", "RunMeanSweeps", "RunSimulatorVersions",
+                              "RunOrderedCount", "RunOrderedQSix", "RunOrderedSystemsCount",
+                              "RunBondFactor",
                               "ValuesOrigin", "ValuesProfile"}
     wanted = {n for n in used if n.startswith(("MuEff", "MuCrit", "Cmp", "Model", "Cfg", "Run",
                                               "Phi", "Naive", "Strain", "Slope"))}
