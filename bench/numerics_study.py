@@ -97,6 +97,10 @@ def study():
                        cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={t:g}"])
              for t in (3e-3, 1e-3, 3e-4)]
     runs += [("I0.005_strict_cg", 5e-3, STRICT_NUMERICS + cg, "I0.005_strict", STRICT_DRIVE_5E3)]
+    # The impulse rule at 1e-3 with the conjugate gradient at the other two I.
+    imp = cg + ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3"]
+    runs += [("I0.05_cg_impulse0.001", 5e-2, imp, "I0.05_strict"),
+             ("I0.0005_cg_impulse0.001", 5e-4, imp, "I0.0005_old")]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

@@ -8,7 +8,7 @@
 //   - "old": the numerics of simulator 0.2 selected by config keys on this
 //     binary (impulse stopping rule at 1e-3, dt = 0.05 t0, no Verlet skin,
 //     plain Gauss–Seidel);
-//   - "0.3": the default numerics without the conjugate gradient;
+//   - "0.3": the numerics of simulator 0.3 (stress rule, plain sweeps);
 // each with 1 and 2 threads. Printed per variant: contact updates per second
 // inside the sweep (rows x sweeps / solver wall time), per core, and per
 // second of processor time (which a loaded machine disturbs less), sweeps
@@ -41,8 +41,9 @@ std::string base_config(int n) {
 const std::vector<std::string> kOldNumerics = {
     "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
     "numerics.skin=0", "numerics.acceleration=\"none\""};
-// Simulator 0.3: today's stopping rule without the conjugate gradient.
-const std::vector<std::string> kPlainGaussSeidel = {"numerics.acceleration=\"none\""};
+// Simulator 0.3: the stress rule (overlap bound 5e-4 d) with plain sweeps.
+const std::vector<std::string> kPlainGaussSeidel = {"numerics.stopping_rule=\"stress\"",
+                                                    "numerics.acceleration=\"none\""};
 
 struct Measurement {
     double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
             const Measurement old =
                 measure(text, kOldNumerics, threads, grains, cell, warm_steps, steps);
             std::vector<const Measurement*> rows = {&fresh, &plain, &old};
-            std::vector<std::string> names = {"new (defaults)", "0.3 (no conjugate gradient)",
+            std::vector<std::string> names = {"new (defaults)", "0.3 (stress rule, plain)",
                                               "old (0.2)"};
             Measurement candidate;
             if (!candidate_overrides.empty()) {

@@ -23,6 +23,15 @@ and 7.5e-6 s at 5000 (the rows no longer fit the cache), and
 ln(7.5/4.6)/ln 5 = 0.30. Until 2026-12-18 a single 6e-6 was used, which
 overestimated quasi-static runs up to six times.
 
+Simulator 0.4 moved these rates both ways (BENCHMARKS.md, 2026-12-18): the
+conjugate gradient halves the sweeps of any rule, so the quick profile's
+impulse rule at 3e-3 runs ~1.5 times faster than the table (its clean-clone
+`make figures` took 31 instead of 47 minutes under the same load), while the
+new default, the impulse rule at 1e-3, needs 64 sweeps per step at I = 5e-3
+against 50 for 0.3's stress rule, so `full` and `paper` runs at I >~ 2e-3
+may take up to ~1.5 times the estimate. The table is kept until it is
+re-measured on an idle machine; finished runs of a profile replace it.
+
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and
 capped at MAX_TIME_REQUEST: a run that needs longer is stopped with a

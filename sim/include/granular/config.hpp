@@ -44,9 +44,11 @@ struct DriveConfig {
 struct NumericsConfig {
     std::optional<double> dt;
     double dt_scale = 0.05;
-    // Stopping rule of the Gauss–Seidel iteration: "stress" (default) or
-    // "impulse" (the rule of versions <= 0.2, with `tolerance`).
-    std::string stopping_rule = "stress";
+    // Stopping rule of the Gauss–Seidel iteration: "impulse" (sum|dR|/sum|R|
+    // per sweep below `tolerance`; the default again since 0.4, because every
+    // stress-rule setting tried lowered mu_eff against the strict reference,
+    // BENCHMARKS.md) or "stress" (the default of 0.3).
+    std::string stopping_rule = "impulse";
     double stress_tolerance = 1e-3;       // per-sweep relative change of the stress sums
     double penetration_tolerance = 5e-4;  // predicted overlap after the step, in mean diameters
     double tolerance = 1e-3;              // impulse rule: sum|dR| / sum|R| per sweep
