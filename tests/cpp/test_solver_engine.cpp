@@ -75,6 +75,17 @@ Vec3 contact_velocity(const ContactRow& c, const Grains& g, const ShearedCell& c
     return u;
 }
 
+// The stress rule with an overlap bound in mean diameters, for a cold start
+// (no warm start of a run, hence the generous sweep cap).
+StoppingCriterion stress_rule(double tolerance, double bound, const Simulation& sim) {
+    StoppingCriterion stop;
+    stop.rule = StoppingRule::Stress;
+    stop.stress_tolerance = tolerance;
+    stop.penetration_tolerance = bound * sim.config().mean_diameter();
+    stop.max_sweeps = 20000;
+    return stop;
+}
+
 // The fully sequential sweep of simulator 0.2: rows in the given order, the
 // box velocity changed after every row.
 void sequential_gauss_seidel(std::vector<ContactRow> rows, Grains& g, ShearedCell& cell,
@@ -187,11 +198,7 @@ TEST(FixedPoint, FrictionalSolveIsAFixedPointOfEveryLocalSolve) {
 TEST(StoppingRule, StressRuleLeavesNoOverlapAboveTheTolerance) {
     const Simulation& sim = sheared_packing(0.3);
     auto [solver, g, cell, baro] = step_problem(sim);
-    StoppingCriterion stop;
-    stop.rule = StoppingRule::Stress;
-    stop.stress_tolerance = 1e-3;
-    stop.penetration_tolerance = 5e-4 * sim.config().mean_diameter();
-    stop.max_sweeps = 20000;  // a cold start, without the warm start of a run
+    const StoppingCriterion stop = stress_rule(1e-3, 5e-4, sim);
     const double dt = sim.dt();
     const SolveStats st = solver.solve(cell, g, baro, dt, stop);
     ASSERT_TRUE(st.converged);
@@ -217,13 +224,9 @@ TEST(StoppingRule, BoundBelowTheCorrectedOverlapsIsStillMet) {
     // every step to max_sweeps.
     const Simulation& sim = sheared_packing(0.3);
     auto [solver, g, cell, baro] = step_problem(sim);
-    StoppingCriterion stop;
-    stop.rule = StoppingRule::Stress;
-    stop.stress_tolerance = 1e-3;
-    stop.max_sweeps = 20000;
+    const StoppingCriterion stop = stress_rule(1e-3, 1e-5, sim);
     int deeper = 0;
     for (const ContactRow& c : solver.rows()) deeper += -c.gap > 4e-5 * sim.config().mean_diameter();
-    stop.penetration_tolerance = 1e-5 * sim.config().mean_diameter();
     ASSERT_GT(deeper, 5) << "the packing has no overlaps deeper than the corrected bound";
     const SolveStats st = solver.solve(cell, g, baro, sim.dt(), stop);
     EXPECT_TRUE(st.converged) << st.sweeps << " sweeps";
