@@ -72,10 +72,14 @@ def measured_profiles(tables: Tables) -> dict:
 
 
 def critical_series(tables: Tables) -> list:
-    """Rows of critical_runs.csv (friction, inertia, mu_eff, mu_eff_err): the measured μ(I)."""
+    """Rows of critical_runs.csv (friction, inertia, mu_eff, mu_eff_err): the
+    measured μ(I) of the disordered flow, so without the runs that ended
+    ordered (q6, ordering.py), as in the critical fits."""
     t = tables.critical_runs
     return [{"friction": f, "inertia": i, "mu_eff": m, "mu_eff_err": e}
-            for f, i, m, e in zip(t.get("friction"), t.get("inertia"), t.get("mu_eff"), t.err("mu_eff"))]
+            for f, i, m, e, q in zip(t.get("friction"), t.get("inertia"), t.get("mu_eff"),
+                                     t.err("mu_eff"), t.get("q6"))
+            if not ordering.is_ordered(q)]
 
 
 def run_statistics(tables: Tables) -> dict:

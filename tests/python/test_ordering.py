@@ -98,3 +98,14 @@ def test_too_few_disordered_runs_is_an_error():
     rows = [_row(1e-3, 0.30, 0.5, "a"), _row(2e-3, 0.30, 0.5, "b"), _row(4e-3, 0.30, 0.05, "c")]
     with pytest.raises(analysis.FitError, match="fewer than 2 disordered runs"):
         analysis.critical_entry(rows, {"fit_points": 4})
+
+
+def test_the_measured_mu_of_i_left_to_the_fluidity_model_has_no_ordered_run():
+    from types import SimpleNamespace
+    from pipeline import values
+    from pipeline.tables import Table
+    table = Table({"friction": np.array([0.1, 0.1, 0.1]), "inertia": np.array([1e-3, 2e-3, 4e-3]),
+                   "mu_eff": np.array([0.26, 0.21, 0.27]), "mu_eff_err": np.full(3, 1e-3),
+                   "q6": np.array([0.05, 0.41, np.nan])})
+    rows = values.critical_series(SimpleNamespace(critical_runs=table))
+    assert [r["inertia"] for r in rows] == [1e-3, 4e-3]   # no q6 (nan): kept
