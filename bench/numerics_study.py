@@ -101,6 +101,9 @@ def study():
     imp = cg + ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3"]
     runs += [("I0.05_cg_impulse0.001", 5e-2, imp, "I0.05_strict"),
              ("I0.0005_cg_impulse0.001", 5e-4, imp, "I0.0005_old")]
+    # Time step at I = 5e-4 with the 0.4 defaults, against dt = 0.05 t0.
+    runs += [(f"I0.0005_cg_impulse0.001_dt{dt:g}", 5e-4, imp + [f"numerics.dt_scale={dt:g}"],
+              "I0.0005_cg_impulse0.001") for dt in (0.2, 0.1, 0.025)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
