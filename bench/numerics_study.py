@@ -104,6 +104,10 @@ def study():
     # Time step at I = 5e-4 with the 0.4 defaults, against dt = 0.05 t0.
     runs += [(f"I0.0005_cg_impulse0.001_dt{dt:g}", 5e-4, imp + [f"numerics.dt_scale={dt:g}"],
               "I0.0005_cg_impulse0.001") for dt in (0.2, 0.1, 0.025)]
+    # ... and at I = 5e-3 at the strict reference's dt, to tell its time step
+    # from its tolerance.
+    runs += [("I0.005_cg_impulse0.001_dt0.025", 5e-3, imp + ["numerics.dt_scale=0.025"],
+              "I0.005_strict")]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
