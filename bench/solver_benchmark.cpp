@@ -42,7 +42,7 @@ const std::vector<std::string> kOldNumerics = {
     "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
     "numerics.skin=0", "numerics.acceleration=\"none\""};
 // Simulator 0.3: the stress rule (overlap bound 5e-4 d) with plain sweeps.
-const std::vector<std::string> kPlainGaussSeidel = {"numerics.stopping_rule=\"stress\"",
+const std::vector<std::string> kNumerics03 = {"numerics.stopping_rule=\"stress\"",
                                                     "numerics.acceleration=\"none\""};
 
 struct Measurement {
@@ -121,11 +121,11 @@ int main(int argc, char** argv) {
         for (int threads : {1, 2}) {
             std::fprintf(stderr, "bench: N = %d, %d thread(s) ...\n", n, threads);
             const Measurement fresh = measure(text, {}, threads, grains, cell, warm_steps, steps);
-            const Measurement plain =
-                measure(text, kPlainGaussSeidel, threads, grains, cell, warm_steps, steps);
+            const Measurement v03 =
+                measure(text, kNumerics03, threads, grains, cell, warm_steps, steps);
             const Measurement old =
                 measure(text, kOldNumerics, threads, grains, cell, warm_steps, steps);
-            std::vector<const Measurement*> rows = {&fresh, &plain, &old};
+            std::vector<const Measurement*> rows = {&fresh, &v03, &old};
             std::vector<std::string> names = {"new (defaults)", "0.3 (stress rule, plain)",
                                               "old (0.2)"};
             Measurement candidate;
@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
                             m.updates_per_second / threads, m.updates_per_cpu_second,
                             m.sweeps_per_step, m.rows_per_step,
                             m.rebuilds_per_step, m.wall_per_strain);
-                if (k == 2) std::printf("1 |\n");
+                if (rows[k] == &old) std::printf("1 |\n");
                 else std::printf("%.2f |\n", old.wall_per_strain / m.wall_per_strain);
             }
             std::fflush(stdout);

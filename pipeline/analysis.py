@@ -146,8 +146,9 @@ def critical_entry(rows, fit_settings):
     monodisperse cells, ordering.py) describe another state and are left out;
     they are listed in ``excluded_ordered``.
     """
-    excluded = sorted(row["run_dir"] for row in rows if ordering.is_ordered(row.get("q6")))
-    rows = [row for row in rows if not ordering.is_ordered(row.get("q6"))]
+    ordered = [ordering.is_ordered(row.get("q6")) for row in rows]
+    excluded = sorted(row["run_dir"] for row, o in zip(rows, ordered) if o)
+    rows = [row for row, o in zip(rows, ordered) if not o]
     if len(rows) < 2:
         raise FitError(f"fewer than 2 disordered runs ({len(excluded)} ordered: "
                        f"{', '.join(excluded)})")

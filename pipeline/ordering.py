@@ -92,15 +92,14 @@ def bonds(lattice, positions, radii, factor=NEIGHBOUR_FACTOR):
     base = positions.copy()
     base[:, 0] %= Lx
     base[:, 2] %= Lz
-    copies, owners = [], []
+    copies = []
     for k in (-1, 0, 1):
         shifted = base.copy()
         shifted[:, 0] = (shifted[:, 0] + k * offset) % Lx
         shifted[:, 1] += k * Ly + Ly   # keep y positive for the tree
         copies.append(shifted)
-        owners.append(np.arange(len(base)))
     extended = np.vstack(copies)
-    owner = np.concatenate(owners)
+    owner = np.tile(np.arange(len(base)), 3)
     # y is not periodic in the tree: a box much longer than three cells.
     tree = cKDTree(extended, boxsize=[Lx, 1e6 * (Ly + 1.0), Lz])
     centres = base.copy()

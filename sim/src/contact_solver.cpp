@@ -160,8 +160,10 @@ ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward, dou
         const Vec3 dr = r_new - impulse;
         c.impulse = r_new;
         apply_impulse(c, dr, v, w, gi, gj);
-        if (change) change[k] = dr;
-        sums.change_norm2 += dr.squaredNorm();
+        if (change) {
+            change[k] = dr;
+            sums.change_norm2 += dr.squaredNorm();
+        }
         sums.d_syy += dr.y() * c.branch_y;
         sums.d_sxy += dr.x() * c.branch_y;
         sums.abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
