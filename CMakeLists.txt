@@ -40,6 +40,7 @@ target_compile_options(granular_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 add_library(granular
   sim/src/config.cpp
   sim/src/contact_solver.cpp
+  sim/src/row_blocks.cpp
   sim/src/finite_output.cpp
   sim/src/neighbor_search.cpp
   sim/src/observables.cpp

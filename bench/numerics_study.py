@@ -108,6 +108,10 @@ def study():
     # from its tolerance.
     runs += [("I0.005_cg_impulse0.001_dt0.025", 5e-3, imp + ["numerics.dt_scale=0.025"],
               "I0.005_strict")]
+    # The time-step scan at I = 5e-3 with the 0.4 defaults, against the
+    # smallest dt (0.025 t0), as at 5e-4 (2026-12-18, evening).
+    runs += [(f"I0.005_cg_impulse0.001_dt{dt:g}", 5e-3, imp + [f"numerics.dt_scale={dt:g}"],
+              "I0.005_cg_impulse0.001_dt0.025") for dt in (0.1, 0.2, 0.4)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

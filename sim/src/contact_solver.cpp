@@ -44,15 +44,6 @@ inline void apply_impulse(const ContactRow& c, const Vec3& dr, Vec3* v, Vec3* w,
 
 }  // namespace
 
-void ContactSolver::SweepSums::add(const SweepSums& o) {
-    d_syy += o.d_syy;
-    d_sxy += o.d_sxy;
-    abs_change += o.abs_change;
-    abs_impulse += o.abs_impulse;
-    max_violation = std::max(max_violation, o.max_violation);
-    change_norm2 += o.change_norm2;
-}
-
 void ContactSolver::prepare_grain_data(const Grains& grains) {
     lever_.resize(grains.size());
     for (std::size_t i = 0; i < grains.size(); ++i)
@@ -126,49 +117,83 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     }
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);
+    blocks_current_ = false;
 }
 
-ContactSolver::SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta,
+SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta,
                                                     double dilation_rate, double dt,
                                                     double penetration_tolerance,
-                                                    Grains& grains) {
-    Vec3* v = grains.velocity.data();
-    Vec3* w = grains.spin.data();
-    const GrainLever* lever = lever_.data();
-    Vec3* const change = record_changes_ ? sweep_change_.data() : nullptr;
-    Vec3* const direction = direction_.data();
-    SweepSums sums;
+                                                    bool track_overlap, Grains& grains) {
     const int b = schedule_.begin(strip), e = schedule_.end(strip);
     const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
+    // One instance per combination, so that the hot loop carries no work and
+    // no branch for what the stopping rule does not use.
+    if (record_changes_)
+        return track_overlap ? sweep_rows<true, true>(first, stop, step, beta, dilation_rate, dt,
+                                                      penetration_tolerance, grains)
+                             : sweep_rows<true, false>(first, stop, step, beta, dilation_rate,
+                                                       dt, penetration_tolerance, grains);
+    return track_overlap ? sweep_rows<false, true>(first, stop, step, beta, dilation_rate, dt,
+                                                   penetration_tolerance, grains)
+                         : sweep_rows<false, false>(first, stop, step, beta, dilation_rate, dt,
+                                                    penetration_tolerance, grains);
+}
+
+template <bool kConjugate, bool kTrackOverlap>
+SweepSums ContactSolver::sweep_rows(int first, int stop, int step, double beta,
+                                                   double dilation_rate, double dt,
+                                                   double penetration_tolerance,
+                                                   Grains& grains) {
+    // Everything a row needs is read into locals before anything is stored,
+    // and the sums live in registers: the compiler may then assume nothing
+    // about aliasing between rows, grains and sums, and reloads nothing.
+    Vec3* const v = grains.velocity.data();
+    Vec3* const w = grains.spin.data();
+    const GrainLever* const lever = lever_.data();
+    ContactRow* const rows = rows_.data();
+    RowDirection* const cg = row_direction_.data();
+    double d_syy = 0.0, d_sxy = 0.0, abs_change = 0.0, abs_impulse = 0.0;
+    double max_violation = 0.0, change_norm2 = 0.0;
     for (int k = first; k != stop; k += step) {
-        ContactRow& c = rows_[k];
-        const GrainLever& gi = lever[c.i];
-        const GrainLever& gj = lever[c.j];
+        ContactRow& c = rows[k];
+        const int i = c.i, j = c.j;  // j > i: a row never couples a grain to itself
+        const GrainLever& gi = lever[i];
+        const GrainLever& gj = lever[j];
         const Vec3& n = c.normal;
+        const double branch_y = c.branch_y;
         Vec3 impulse = c.impulse;
-        if (change) {
+        if constexpr (kConjugate) {
             // Conjugate-gradient move of this row's impulse (see solve());
             // the grains were moved by the same step before the sweep.
-            const Vec3 move = beta * direction[k];
-            direction[k] = move + change[k];
+            RowDirection& d = cg[k];
+            const Vec3 move = beta * d.direction;
+            d.direction = move + d.change;
             impulse += move;
         }
         const Vec3 u = relative_velocity(c, v, w, gi, gj, dilation_rate);
-        sums.max_violation =
-            std::max(sums.max_violation, excess_overlap(c, u.dot(n), dt, penetration_tolerance));
+        if constexpr (kTrackOverlap)
+            max_violation =
+                std::max(max_violation, excess_overlap(c, u.dot(n), dt, penetration_tolerance));
         const Vec3 r_new = c.law.update(impulse, u, n, c.gap_rate);
         const Vec3 dr = r_new - impulse;
         c.impulse = r_new;
         apply_impulse(c, dr, v, w, gi, gj);
-        if (change) {
-            change[k] = dr;
-            sums.change_norm2 += dr.squaredNorm();
+        if constexpr (kConjugate) {
+            cg[k].change = dr;
+            change_norm2 += dr.squaredNorm();
         }
-        sums.d_syy += dr.y() * c.branch_y;
-        sums.d_sxy += dr.x() * c.branch_y;
-        sums.abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
-        sums.abs_impulse += std::abs(r_new.x()) + std::abs(r_new.y()) + std::abs(r_new.z());
+        d_syy += dr.y() * branch_y;
+        d_sxy += dr.x() * branch_y;
+        abs_change += std::abs(dr.x()) + std::abs(dr.y()) + std::abs(dr.z());
+        abs_impulse += std::abs(r_new.x()) + std::abs(r_new.y()) + std::abs(r_new.z());
     }
+    SweepSums sums;
+    sums.d_syy = d_syy;
+    sums.d_sxy = d_sxy;
+    sums.abs_change = abs_change;
+    sums.abs_impulse = abs_impulse;
+    sums.max_violation = max_violation;
+    sums.change_norm2 = change_norm2;
     return sums;
 }
 
@@ -218,9 +243,18 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     const int parities = schedule_.parities();
     const int per_parity = strips / parities;
     record_changes_ = stop.conjugate_gradient;
+    if (use_blocks_) {
+        if (!blocks_current_) blocks_.build(rows_, lever_, schedule_);
+        blocks_current_ = true;
+        blocks_.load_impulses(rows_);
+    }
+    // The predicted overlaps are a stopping condition of the stress rule
+    // only; under the impulse rule they are not computed (max_penetration 0).
+    const bool track_overlap =
+        stop.rule == StoppingRule::Stress && stop.penetration_tolerance > 0.0;
     if (record_changes_) {
-        sweep_change_.assign(rows_.size(), Vec3::Zero());
-        direction_.assign(rows_.size(), Vec3::Zero());
+        if (use_blocks_) blocks_.reset_directions();
+        else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
         grain_direction_.assign(2 * grains.size(), Vec3::Zero());
         grain_start_.resize(2 * grains.size());
         for (std::size_t g = 0; g < grains.size(); ++g) {
@@ -296,8 +330,13 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
 #pragma omp for schedule(static)
                 for (int t = 0; t < per_parity; ++t) {
                     const int strip = parity + parities * t;
-                    sums[strip] = sweep_strip(strip, forward, beta, dilation_rate, dt,
-                                              stop.penetration_tolerance, grains);
+                    sums[strip] =
+                        use_blocks_
+                            ? blocks_.sweep(strip, forward, record_changes_, track_overlap,
+                                            {beta, dilation_rate, dt, stop.penetration_tolerance},
+                                            grains)
+                            : sweep_strip(strip, forward, beta, dilation_rate, dt,
+                                          stop.penetration_tolerance, track_overlap, grains);
                 }
                 double d_syy = 0.0;
                 for (int t = 0; t < per_parity; ++t) {
@@ -345,6 +384,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
             cell.Ly_rate = Ly_rate;
         }
     }
+    if (use_blocks_) blocks_.store_impulses(rows_);
     return stats;
 }
 

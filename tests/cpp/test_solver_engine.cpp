@@ -458,3 +458,51 @@ TEST(ConjugateGradient, OneAndTwoThreadsGiveBitIdenticalRuns) {
     ASSERT_GE(two.solver().schedule().strips, 4);
     EXPECT_TRUE(same_state(one, two));
 }
+
+// The vector kernel (row_blocks.hpp) against the scalar sweep.
+
+TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {
+    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX2/FMA";
+    const Simulation& sim = sheared_packing(0.3);
+    StepProblem p = step_problem(sim);
+    p.solver.solve(p.cell, p.g, p.baro, sim.dt(), impulse_rule(1e-3, 50));  // builds the blocks
+    const RowBlocks& blocks = p.solver.row_blocks();
+    const std::vector<ContactRow>& rows = p.solver.rows();
+    ASSERT_GT(blocks.blocks(), 0);
+    // Most blocks are full: the schedule keeps grains apart in a window.
+    EXPECT_LT(blocks.rows_in_partial_blocks(), 0.1 * rows.size());
+    EXPECT_GE(blocks.blocks(), static_cast<int>(rows.size()) / kBlockLanes);
+    EXPECT_LE(blocks.blocks(), static_cast<int>(rows.size()));
+}
+
+TEST(RowBlocks, VectorSweepIsTheScalarSweepUpToRounding) {
+    // Same rows, same order, same number of sweeps: the two kernels must
+    // leave the same velocities, box velocity and impulses, to rounding. Run
+    // with and without the conjugate gradient and with the overlap bound, on
+    // a frictional packing (sticking, sliding and opening contacts).
+    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX2/FMA";
+    const Simulation& sim = sheared_packing(0.3);
+    for (bool cg : {false, true}) {
+        StoppingCriterion stop = stress_rule(0.0, 1e-6, sim);  // never met: a fixed sweep count
+        stop.max_sweeps = 40;
+        stop.conjugate_gradient = cg;
+        StepProblem vec = step_problem(sim), scalar = step_problem(sim);
+        scalar.solver.set_vector_sweep(false);
+        ASSERT_TRUE(vec.solver.vector_sweep());
+        const SolveStats a = vec.solver.solve(vec.cell, vec.g, vec.baro, sim.dt(), stop);
+        const SolveStats b = scalar.solver.solve(scalar.cell, scalar.g, scalar.baro, sim.dt(), stop);
+        ASSERT_EQ(a.sweeps, 40);
+        ASSERT_EQ(b.sweeps, 40);
+        EXPECT_LT(velocity_difference(vec.g, scalar.g), 1e-9) << "cg " << cg;
+        EXPECT_NEAR(vec.cell.Ly_rate, scalar.cell.Ly_rate, 1e-9 * std::abs(scalar.cell.Ly_rate) + 1e-15);
+        EXPECT_NEAR(a.residual, b.residual, 1e-9 * b.residual);
+        EXPECT_NEAR(a.max_penetration, b.max_penetration, 1e-9 * sim.config().mean_diameter());
+        EXPECT_GT(b.max_penetration, 0.0);  // the overlap bound was exercised
+        double largest = 0.0, worst = 0.0;
+        for (std::size_t k = 0; k < scalar.solver.rows().size(); ++k) {
+            largest = std::max(largest, scalar.solver.rows()[k].impulse.norm());
+            worst = std::max(worst, (vec.solver.rows()[k].impulse - scalar.solver.rows()[k].impulse).norm());
+        }
+        EXPECT_LT(worst, 1e-9 * largest) << "cg " << cg;
+    }
+}

@@ -16,6 +16,7 @@
 #include "granular/contact_law.hpp"
 #include "granular/grains.hpp"
 #include "granular/neighbor_search.hpp"
+#include "granular/row_blocks.hpp"
 #include "granular/sheared_cell.hpp"
 #include "granular/sweep_schedule.hpp"
 
@@ -88,6 +89,7 @@ struct SolveStats {
     double residual = 0.0;        // last sweep's sum|dR| / sum|R|
     double stress_change = 0.0;   // last sweep's max(|d S_yy|, |d S_xy|) / |S_yy|
     double max_penetration = 0.0; // last sweep's largest predicted overlap beyond the allowed one
+                                  // (stress rule with an overlap bound only; else 0)
     bool converged = false;
 };
 
@@ -121,6 +123,14 @@ public:
                      const StoppingCriterion& stop);
 
     void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+    // The vector kernel (the default where the build has it) or the scalar
+    // one: the same iteration up to rounding (tests compare the two).
+    void set_vector_sweep(bool on) {
+        use_blocks_ = on && RowBlocks::available();
+        blocks_current_ = false;
+    }
+    bool vector_sweep() const { return use_blocks_; }
+    const RowBlocks& row_blocks() const { return blocks_; }
     int threads() const { return threads_; }
 
     const std::vector<ContactRow>& rows() const { return rows_; }
@@ -136,15 +146,12 @@ public:
     double fixed_point_residual(const ShearedCell& cell, const Grains& grains) const;
 
 private:
-    struct SweepSums {
-        double d_syy = 0.0, d_sxy = 0.0;        // change of sum b_y R_y, sum b_y R_x
-        double abs_change = 0.0, abs_impulse = 0.0;
-        double max_violation = 0.0;             // excess overlap after the step, before each update
-        double change_norm2 = 0.0;              // sum |dR|^2 (conjugate gradient)
-        void add(const SweepSums& o);
-    };
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
-                          double penetration_tolerance, Grains& grains);
+                          double penetration_tolerance, bool track_overlap, Grains& grains);
+    // The rows first, first + step, ... up to stop (exclusive) of one strip.
+    template <bool kConjugate, bool kTrackOverlap>
+    SweepSums sweep_rows(int first, int stop, int step, double beta, double dilation_rate,
+                         double dt, double penetration_tolerance, Grains& grains);
     // Largest excess overlap of a strip's rows on the current velocities.
     double verify_strip(int strip, double dilation_rate, double dt, double penetration_tolerance,
                         const Grains& grains) const;
@@ -155,14 +162,19 @@ private:
     SweepSchedule schedule_;
     // 1/m, radius and R/I per grain, packed so that one update reads them
     // from one place.
-    struct GrainLever {
-        double inv_mass, radius, spin_gain;
-    };
     std::vector<GrainLever> lever_;
+    // The rows four to a block for the vector kernel (row_blocks.hpp),
+    // rebuilt at the first solve after build().
+    RowBlocks blocks_;
+    bool use_blocks_ = RowBlocks::available();
+    bool blocks_current_ = false;
     std::vector<SweepSums> strip_sums_;
-    // Conjugate gradient: each row's impulse change in the last sweep, and
-    // the search direction, indexed like rows_.
-    std::vector<Vec3> sweep_change_, direction_;
+    // Conjugate gradient: each row's search direction and its impulse change
+    // in the last sweep, indexed like rows_ (side by side: one stream).
+    struct RowDirection {
+        Vec3 direction, change;
+    };
+    std::vector<RowDirection> row_direction_;
     // ... and per grain (velocity, spin interleaved): the direction's image
     // and the velocities at the start of the last sweep.
     std::vector<Vec3> grain_direction_, grain_start_;

@@ -1,0 +1,103 @@
+#pragma once
+// The contact rows of one step packed four to a block for a vectorised
+// Gauss–Seidel sweep.
+//
+// A block holds up to kBlockLanes consecutive rows of the sweep order (one
+// strip) that touch pairwise distinct grains. Updating the rows of such a
+// block one after the other or all at once gives the same numbers, because
+// no row reads a velocity that another row of the block writes. Sweeping the
+// blocks forward (backward) therefore is the scalar sweep over the same row
+// order forward (backward), with the four local solves done in the four
+// lanes of one AVX2 register: the same iteration, up to the rounding of
+// fused multiply-adds and of the order in which the sums are added.
+//
+// The block stores each field as four lanes (structure of arrays inside the
+// block), so a field is one vector load; the grains' velocities and spins
+// are gathered from and scattered back to the grain arrays.
+#include "granular/contact_law.hpp"
+#include "granular/grains.hpp"
+#include "granular/sweep_schedule.hpp"
+#include "granular/vec3.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace granular {
+
+struct ContactRow;
+
+inline constexpr int kBlockLanes = 4;
+
+// What one sweep over some rows adds up (see ContactSolver::solve).
+struct SweepSums {
+    double d_syy = 0.0, d_sxy = 0.0;  // change of sum b_y R_y, sum b_y R_x
+    double abs_change = 0.0, abs_impulse = 0.0;
+    double max_violation = 0.0;  // excess overlap after the step, before each update
+    double change_norm2 = 0.0;   // sum |dR|^2 (conjugate gradient)
+    void add(const SweepSums& o);
+};
+
+// 1/m, radius and R/I of a grain: what a row needs of its two grains.
+struct GrainLever {
+    double inv_mass, radius, spin_gain;
+};
+
+// What a sweep needs besides the rows.
+struct SweepInputs {
+    double beta = 0.0;           // conjugate-gradient step on the direction
+    double dilation_rate = 0.0;  // dLy/dt / Ly
+    double dt = 0.0;
+    double penetration_tolerance = 0.0;
+};
+
+class RowBlocks {
+public:
+    // True when this build has the vector kernel (AVX2 and FMA).
+    static bool available();
+
+    // Blocks from the rows in sweep order and their strips; the per-row
+    // constants of the step are copied in, the impulses are not.
+    void build(const std::vector<ContactRow>& rows, const std::vector<GrainLever>& lever,
+               const SweepSchedule& schedule);
+    void load_impulses(const std::vector<ContactRow>& rows);
+    void store_impulses(std::vector<ContactRow>& rows) const;
+    // Conjugate gradient: direction and last change to zero.
+    void reset_directions();
+
+    // One sweep over the blocks of a strip, forward or backward.
+    SweepSums sweep(int strip, bool forward, bool conjugate, bool track_overlap,
+                    const SweepInputs& in, Grains& grains);
+
+    int blocks() const { return static_cast<int>(block_lanes_.size()); }
+    // Rows in blocks of fewer than kBlockLanes rows (a grain recurred).
+    int rows_in_partial_blocks() const { return partial_rows_; }
+
+    struct alignas(32) Block {
+        double nx[kBlockLanes], ny[kBlockLanes], nz[kBlockLanes];
+        double rx[kBlockLanes], ry[kBlockLanes], rz[kBlockLanes];  // impulse
+        double branch_y[kBlockLanes], image_vx[kBlockLanes];
+        double inv_a_normal[kBlockLanes], inv_a_tangential[kBlockLanes];
+        double friction[kBlockLanes], gap_rate[kBlockLanes], gap[kBlockLanes];
+        double radius_i[kBlockLanes], radius_j[kBlockLanes];
+        double inv_mass_i[kBlockLanes], inv_mass_j[kBlockLanes];
+        double spin_gain_i[kBlockLanes], spin_gain_j[kBlockLanes];
+        int32_t i[kBlockLanes], j[kBlockLanes];
+    };
+    struct alignas(32) BlockDirection {
+        double dx[kBlockLanes], dy[kBlockLanes], dz[kBlockLanes];  // direction
+        double cx[kBlockLanes], cy[kBlockLanes], cz[kBlockLanes];  // last change
+    };
+
+private:
+    template <bool kConjugate, bool kTrackOverlap>
+    SweepSums sweep_blocks(int first, int stop, int step, const SweepInputs& in, Grains& grains);
+
+    std::vector<Block> blocks_;
+    std::vector<BlockDirection> directions_;
+    std::vector<int> block_lanes_;         // rows in each block (1..kBlockLanes)
+    std::vector<int> block_first_row_;     // the block's first row in sweep order
+    std::vector<int> strip_block_begin_;   // blocks of strip s: [begin[s], begin[s+1])
+    int partial_rows_ = 0;
+};
+
+}  // namespace granular
