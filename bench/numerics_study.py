@@ -112,6 +112,14 @@ def study():
     # smallest dt (0.025 t0), as at 5e-4 (2026-12-18, evening).
     runs += [(f"I0.005_cg_impulse0.001_dt{dt:g}", 5e-3, imp + [f"numerics.dt_scale={dt:g}"],
               "I0.005_cg_impulse0.001_dt0.025") for dt in (0.1, 0.2, 0.4)]
+    # A second realisation (seed 12) of the comparison that decides the
+    # defaults at I = 5e-3: the default at dt 0.05 and 0.1 t0 against its own
+    # strict reference (2026-12-18, evening; vector kernel, simulator 0.5).
+    seed = ["grains.seed=12"]
+    runs += [("I0.005_s12_cg_impulse0.001", 5e-3, imp + seed, "I0.005_s12_strict"),
+             ("I0.005_s12_cg_impulse0.001_dt0.1", 5e-3, imp + seed + ["numerics.dt_scale=0.1"],
+              "I0.005_s12_strict"),
+             ("I0.005_s12_strict", 5e-3, STRICT_NUMERICS + seed, None, STRICT_DRIVE_5E3)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

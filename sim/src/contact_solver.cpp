@@ -255,12 +255,12 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     if (record_changes_) {
         if (use_blocks_) blocks_.reset_directions();
         else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
-        grain_direction_.assign(2 * grains.size(), Vec3::Zero());
-        grain_start_.resize(2 * grains.size());
-        for (std::size_t g = 0; g < grains.size(); ++g) {
-            grain_start_[2 * g] = grains.velocity[g];
-            grain_start_[2 * g + 1] = grains.spin[g];
-        }
+        const std::size_t components = 3 * grains.size();
+        velocity_direction_.assign(components, 0.0);
+        spin_direction_.assign(components, 0.0);
+        velocity_start_.assign(grains.velocity.data()->data(),
+                               grains.velocity.data()->data() + components);
+        spin_start_.assign(grains.spin.data()->data(), grains.spin.data()->data() + components);
     }
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
     {
@@ -303,18 +303,25 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                     beta = norm2_last / norm2_before;
                     if (beta > 1.0) beta = 0.0;
                 }
-                Vec3* v = grains.velocity.data();
-                Vec3* w = grains.spin.data();
+                // Component by component over flat arrays, so that the
+                // loop vectorises.
+                double* const v = grains.velocity.data()->data();
+                double* const w = grains.spin.data()->data();
+                double* const pv = velocity_direction_.data();
+                double* const pw = spin_direction_.data();
+                double* const v0 = velocity_start_.data();
+                double* const w0 = spin_start_.data();
+                const int components = static_cast<int>(3 * grains.size());
 #pragma omp for schedule(static)
-                for (int g = 0; g < static_cast<int>(grains.size()); ++g) {
-                    const Vec3 move_v = beta * grain_direction_[2 * g];
-                    const Vec3 move_w = beta * grain_direction_[2 * g + 1];
-                    grain_direction_[2 * g] = move_v + (v[g] - grain_start_[2 * g]);
-                    grain_direction_[2 * g + 1] = move_w + (w[g] - grain_start_[2 * g + 1]);
-                    v[g] += move_v;
-                    w[g] += move_w;
-                    grain_start_[2 * g] = v[g];
-                    grain_start_[2 * g + 1] = w[g];
+                for (int d = 0; d < components; ++d) {
+                    const double move_v = beta * pv[d];
+                    const double move_w = beta * pw[d];
+                    pv[d] = move_v + (v[d] - v0[d]);
+                    pw[d] = move_w + (w[d] - w0[d]);
+                    v[d] += move_v;
+                    w[d] += move_w;
+                    v0[d] = v[d];
+                    w0[d] = w[d];
                 }
                 const double move_box = beta * box_direction;
                 box_direction = move_box + (Ly_rate - box_start);

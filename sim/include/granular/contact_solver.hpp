@@ -175,9 +175,9 @@ private:
         Vec3 direction, change;
     };
     std::vector<RowDirection> row_direction_;
-    // ... and per grain (velocity, spin interleaved): the direction's image
-    // and the velocities at the start of the last sweep.
-    std::vector<Vec3> grain_direction_, grain_start_;
+    // ... and per grain component (3 per grain): the direction's image in
+    // the velocities and spins, and those at the start of the last sweep.
+    std::vector<double> velocity_direction_, spin_direction_, velocity_start_, spin_start_;
     bool record_changes_ = false;
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.
