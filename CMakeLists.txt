@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_shear VERSION 0.4.0 LANGUAGES CXX)
+project(granular_shear VERSION 0.5.0 LANGUAGES CXX)
 
 # The simulator's version enters the pipeline's run hash: bump it whenever a
 # change alters results.
@@ -25,14 +25,15 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 option(GRANULAR_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 
-execute_process(
-  COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE GRANULAR_GIT_DESCRIBE
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT GRANULAR_GIT_DESCRIBE)
-  set(GRANULAR_GIT_DESCRIBE "unknown")
-endif()
+# `git describe` is taken at every build (sim/git_describe.cmake), not once
+# at configure time.
+set(GRANULAR_GENERATED ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(granular_git_describe
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+          -DOUTPUT=${GRANULAR_GENERATED}/granular_git_describe.hpp
+          -P ${CMAKE_SOURCE_DIR}/sim/git_describe.cmake
+  BYPRODUCTS ${GRANULAR_GENERATED}/granular_git_describe.hpp
+  COMMENT "git describe")
 
 add_library(granular_warnings INTERFACE)
 target_compile_options(granular_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
@@ -53,13 +54,13 @@ add_library(granular
   sim/src/trajectory_writer.cpp
   sim/src/verlet_list.cpp
   sim/src/vtk_files.cpp)
-target_include_directories(granular PUBLIC sim/include)
+target_include_directories(granular PUBLIC sim/include PRIVATE ${GRANULAR_GENERATED})
+add_dependencies(granular granular_git_describe)
 target_link_libraries(granular
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::TOMLPLUSPLUS granular_warnings)
 target_compile_definitions(granular PRIVATE
   GRANULAR_VERSION="${GRANULAR_VERSION}"
-  GRANULAR_GIT_DESCRIBE="${GRANULAR_GIT_DESCRIBE}"
   GRANULAR_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 # The sweep is the hot loop; -O3 without fast-math keeps results IEEE-exact.
 # No -ffast-math. FMA contraction is allowed: with GRANULAR_NATIVE on a CPU

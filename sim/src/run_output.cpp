@@ -17,9 +17,7 @@
 #ifndef GRANULAR_VERSION
 #define GRANULAR_VERSION "0.0.0"
 #endif
-#ifndef GRANULAR_GIT_DESCRIBE
-#define GRANULAR_GIT_DESCRIBE "unknown"
-#endif
+#include "granular_git_describe.hpp"  // generated at build time (sim/git_describe.cmake)
 #ifndef GRANULAR_BUILD_TYPE
 #define GRANULAR_BUILD_TYPE "unknown"
 #endif
