@@ -120,6 +120,14 @@ def study():
              ("I0.005_s12_cg_impulse0.001_dt0.1", 5e-3, imp + seed + ["numerics.dt_scale=0.1"],
               "I0.005_s12_strict"),
              ("I0.005_s12_strict", 5e-3, STRICT_NUMERICS + seed, None, STRICT_DRIVE_5E3)]
+    # ... and the time step at I = 5e-4 in the same second realisation: is
+    # the drop of mu_eff at dt 0.1 t0 seen with seed 11 reproduced?
+    runs += [(f"I0.0005_s12_cg_impulse0.001_dt{dt:g}", 5e-4, imp + seed + [f"numerics.dt_scale={dt:g}"],
+              "I0.0005_s12_cg_impulse0.001_dt0.05") for dt in (0.05, 0.1, 0.025)]
+    # Before/after of the 0.5 vector kernel: the 0.4 default runs above,
+    # repeated with the same config by the 0.5 binary (`run --binary`).
+    runs += [(f"I{i:g}_v050_cg_impulse0.001", i, imp, f"I{i:g}_cg_impulse0.001")
+             for i in (5e-3, 5e-2, 5e-4)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
@@ -212,38 +220,66 @@ def do_report(args):
         plot_time_step(args.out, pathlib.Path(args.plots))
 
 
+def time_step_series():
+    """(label, marker, {dt: run name}, strict reference or None) of the
+    time-step scans with the 0.4 defaults (impulse rule 1e-3, conjugate
+    gradient), one series per inertia number and seed."""
+    def scan(prefix, default_name, dts):
+        names = {dt: f"{prefix}_dt{dt:g}" for dt in dts}
+        if default_name:
+            names[0.05] = default_name
+        return names
+    return [
+        ("I = 5e-3, seed 11", "o",
+         scan("I0.005_cg_impulse0.001", "I0.005_cg_impulse0.001", (0.025, 0.1, 0.2)),
+         "I0.005_strict"),
+        ("I = 5e-3, seed 12", "D",
+         scan("I0.005_s12_cg_impulse0.001", "I0.005_s12_cg_impulse0.001", (0.1,)),
+         "I0.005_s12_strict"),
+        ("I = 5e-4, seed 11", "s",
+         scan("I0.0005_cg_impulse0.001", "I0.0005_cg_impulse0.001", (0.025, 0.1, 0.2)),
+         "I0.0005_strict"),
+        ("I = 5e-4, seed 12", "v",
+         scan("I0.0005_s12_cg_impulse0.001", None, (0.025, 0.05, 0.1)), None),
+    ]
+
+
 def plot_time_step(out, plots):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     plots.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.6))
     keys = [("mu_eff", r"$\mu_{\rm eff}$"), ("phi", r"$\Phi$"),
             ("szz_syy", r"$\sigma_{zz}/\sigma_{yy}$"), ("max_overlap", "largest overlap / d")]
-    for inertia, marker in ((5e-3, "o"), (5e-4, "s")):
-        tag = f"I{inertia:g}"
-        pts = []
-        for dt in DT_SCALES:
-            s = load(out, f"{tag}_new" if dt == 0.05 else f"{tag}_dt{dt:g}")
-            if s is not None:
-                pts.append((dt, s))
+    for label, marker, names, strict_name in time_step_series():
+        pts = sorted((dt, s) for dt, s in ((dt, load(out, n)) for dt, n in names.items())
+                     if s is not None)
         if not pts:
             continue
-        for ax, (key, label) in zip(axes, keys):
+        strict = load(out, strict_name) if strict_name else None
+        for ax, (key, ylabel) in zip(axes, keys):
             x = [p[0] for p in pts]
             if key == "max_overlap":
-                ax.plot(x, [p[1][key] for p in pts], marker=marker, label=f"I = {inertia:g}")
+                line, = ax.plot(x, [p[1][key] for p in pts], marker=marker, label=label)
                 ax.set_yscale("log")
             else:
-                ax.errorbar(x, [p[1][key]["mean"] for p in pts],
-                            yerr=[p[1][key]["err"] for p in pts], marker=marker, capsize=3,
-                            label=f"I = {inertia:g}")
+                line = ax.errorbar(x, [p[1][key]["mean"] for p in pts],
+                                   yerr=[p[1][key]["err"] for p in pts], marker=marker,
+                                   capsize=3, label=label).lines[0]
+                if strict is not None:
+                    # The strict reference (impulse rule 1e-4, dt 0.025 t0)
+                    # as a band of one standard error.
+                    m, e = strict[key]["mean"], strict[key]["err"]
+                    ax.axhspan(m - e, m + e, color=line.get_color(), alpha=0.15, lw=0)
             ax.set_xscale("log")
-            ax.set_xticks(DT_SCALES, [f"{dt:g}" for dt in DT_SCALES])
+            ax.set_xticks(DT_SCALES[:-1], [f"{dt:g}" for dt in DT_SCALES[:-1]])
             ax.minorticks_off()
             ax.set_xlabel(r"$\Delta t / t_0$")
-            ax.set_ylabel(label)
-    axes[0].legend()
+            ax.set_ylabel(ylabel)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Time step with the default numerics (N = 1000, mu = 0.2); bands: strict "
+                 "references (impulse rule 1e-4, dt 0.025 t0), one standard error", fontsize=9)
     fig.tight_layout()
     fig.savefig(plots / "time_step_study.png", dpi=120)
     print(f"\nplot: {plots / 'time_step_study.png'}")

@@ -12,7 +12,8 @@
 // each with 1 and 2 threads. Printed per variant: contact updates per second
 // inside the sweep (rows x sweeps / solver wall time), per core, and per
 // second of processor time (which a loaded machine disturbs less), sweeps
-// per step, rows per step, wall seconds per unit strain, and the ratio of the
+// per step, rows per step, the share of rows in vector blocks of fewer than
+// four rows (row_blocks.hpp), wall seconds per unit strain, and the ratio of the
 // old variant's wall time per unit strain to each variant's at the same
 // thread count, all measured in this one run (the machine is shared: compare
 // ratios). GRANULAR_BENCH_CANDIDATE adds a variant of one's own.
@@ -48,6 +49,7 @@ const std::vector<std::string> kNumerics03 = {"numerics.stopping_rule=\"stress\"
 struct Measurement {
     double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;
     double rows_per_step = 0;
+    double partial_block_share = 0;  // rows in vector blocks of fewer than 4 rows
     double wall_per_strain = 0, rebuilds_per_step = 0;
 };
 
@@ -63,11 +65,12 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     const long long updates0 = sim.contact_updates;
     const double sweeps0 = sim.total_sweeps();
     const long long rebuilds0 = sim.pair_list().rebuilds();
-    double rows = 0.0;
+    double rows = 0.0, partial = 0.0;
     const auto t0 = Clock::now();
     for (int s = 0; s < steps; ++s) {
         sim.advance();
         rows += static_cast<double>(sim.solver().rows().size());
+        partial += sim.solver().row_blocks().rows_in_partial_blocks();
     }
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
     Measurement m;
@@ -76,6 +79,7 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     m.updates_per_cpu_second = updates / (sim.solve_cpu_seconds - cpu0);
     m.sweeps_per_step = (sim.total_sweeps() - sweeps0) / steps;
     m.rows_per_step = rows / steps;
+    m.partial_block_share = sim.solver().vector_sweep() ? partial / rows : 0.0;
     m.rebuilds_per_step = static_cast<double>(sim.pair_list().rebuilds() - rebuilds0) / steps;
     const double steps_per_strain = 1.0 / (cfg.shear_rate() * cfg.time_step());
     m.wall_per_strain = wall / steps * steps_per_strain;
@@ -105,8 +109,9 @@ int main(int argc, char** argv) {
     }
 
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
-                "CPU s | sweeps/step | rows/step | list rebuilds/step | wall s per unit strain "
-                "| old / this |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "CPU s | sweeps/step | rows/step | rows in partial blocks | list rebuilds/step | "
+                "wall s per unit strain | old / this |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int n : sizes) {
         const std::string text = base_config(n);
         Simulation prep(parse_config(text, "benchmark", {"numerics.preparation_time=40"}));
@@ -137,10 +142,11 @@ int main(int argc, char** argv) {
             }
             for (std::size_t k = 0; k < rows.size(); ++k) {
                 const Measurement& m = *rows[k];
-                std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %.3f | %.2f | ",
+                std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %.1f %% | %.3f "
+                            "| %.2f | ",
                             n, names[k].c_str(), threads, m.updates_per_second,
                             m.updates_per_second / threads, m.updates_per_cpu_second,
-                            m.sweeps_per_step, m.rows_per_step,
+                            m.sweeps_per_step, m.rows_per_step, 100.0 * m.partial_block_share,
                             m.rebuilds_per_step, m.wall_per_strain);
                 if (rows[k] == &old) std::printf("1 |\n");
                 else std::printf("%.2f |\n", old.wall_per_strain / m.wall_per_strain);
