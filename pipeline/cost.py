@@ -29,8 +29,14 @@ impulse rule at 3e-3 runs ~1.5 times faster than the table (its clean-clone
 `make figures` took 31 instead of 47 minutes under the same load), while the
 new default, the impulse rule at 1e-3, needs 64 sweeps per step at I = 5e-3
 against 50 for 0.3's stress rule, so `full` and `paper` runs at I >~ 2e-3
-may take up to ~1.5 times the estimate. The table is kept until it is
-re-measured on an idle machine; finished runs of a profile replace it.
+may take up to ~1.5 times the estimate. Simulator 0.5's vector kernel
+(BENCHMARKS.md, `make bench` on the idle machine, 2026-12-18 13:27 UTC)
+measured 3.9e-6 s per grain-step at I = 5e-3 and 1000 grains with the
+default numerics, and 4.3e-6 s at 5000 grains: the table is now ~1.4 times
+high at 5e-3, and the blocks keep large packings almost as fast per row
+(size exponent ~0.05 instead of 0.30), so runs of 5000 grains are
+overestimated up to ~2 times. The table and exponent are kept until they
+are re-measured across I; finished runs of a profile replace them.
 
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and

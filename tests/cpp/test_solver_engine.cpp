@@ -468,11 +468,32 @@ TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {
     p.solver.solve(p.cell, p.g, p.baro, sim.dt(), impulse_rule(1e-3, 50));  // builds the blocks
     const RowBlocks& blocks = p.solver.row_blocks();
     const std::vector<ContactRow>& rows = p.solver.rows();
+    const SweepSchedule& schedule = p.solver.schedule();
     ASSERT_GT(blocks.blocks(), 0);
+    // The blocks tile each strip's rows in sweep order, and a block's rows
+    // touch pairwise distinct grains.
+    int next_row = 0, partial = 0;
+    for (int s = 0; s < schedule.strips; ++s) {
+        ASSERT_EQ(blocks.first_row(blocks.strip_begin(s)), schedule.begin(s));
+        for (int b = blocks.strip_begin(s); b < blocks.strip_begin(s + 1); ++b) {
+            ASSERT_EQ(blocks.first_row(b), next_row);
+            ASSERT_GE(blocks.lanes(b), 1);
+            ASSERT_LE(blocks.lanes(b), kBlockLanes);
+            std::set<int> grains;
+            for (int k = next_row; k < next_row + blocks.lanes(b); ++k) {
+                ASSERT_LT(k, schedule.end(s));
+                grains.insert(rows[k].i);
+                grains.insert(rows[k].j);
+            }
+            EXPECT_EQ(grains.size(), 2u * blocks.lanes(b)) << "block " << b;
+            next_row += blocks.lanes(b);
+            if (blocks.lanes(b) < kBlockLanes) partial += blocks.lanes(b);
+        }
+    }
+    EXPECT_EQ(next_row, static_cast<int>(rows.size()));
+    EXPECT_EQ(partial, blocks.rows_in_partial_blocks());
     // Most blocks are full: the schedule keeps grains apart in a window.
     EXPECT_LT(blocks.rows_in_partial_blocks(), 0.1 * rows.size());
-    EXPECT_GE(blocks.blocks(), static_cast<int>(rows.size()) / kBlockLanes);
-    EXPECT_LE(blocks.blocks(), static_cast<int>(rows.size()));
 }
 
 TEST(RowBlocks, VectorSweepIsTheScalarSweepUpToRounding) {

@@ -69,6 +69,11 @@ public:
                     const SweepInputs& in, Grains& grains);
 
     int blocks() const { return static_cast<int>(block_lanes_.size()); }
+    // Block b holds the rows first_row(b) ... first_row(b) + lanes(b) - 1 of
+    // the sweep order; the blocks of strip s are strip_begin(s) ... strip_begin(s + 1) - 1.
+    int first_row(int b) const { return block_first_row_[b]; }
+    int lanes(int b) const { return block_lanes_[b]; }
+    int strip_begin(int s) const { return strip_block_begin_[s]; }
     // Rows in blocks of fewer than kBlockLanes rows (a grain recurred).
     int rows_in_partial_blocks() const { return partial_rows_; }
 
