@@ -43,7 +43,7 @@ STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4"
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
-DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0)}
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0), 1e-3: (5.0, 1.0), 2e-3: (5.0, 1.0)}
 # The strict reference at I = 5e-3 needs ~700 sweeps per step at dt 0.025 t0
 # (~350 s of one core per unit strain): it is sheared less far.
 STRICT_DRIVE_5E3 = (8.0, 2.0)
@@ -124,6 +124,10 @@ def study():
     # the drop of mu_eff at dt 0.1 t0 seen with seed 11 reproduced?
     runs += [(f"I0.0005_s12_cg_impulse0.001_dt{dt:g}", 5e-4, imp + seed + [f"numerics.dt_scale={dt:g}"],
               "I0.0005_s12_cg_impulse0.001_dt0.05") for dt in (0.05, 0.1, 0.025)]
+    # The time step between the two scanned inertia numbers, for a dt that
+    # depends on I (2026-12-18, evening; seed 11, 0.5 binary).
+    runs += [(f"I{i:g}_cg_impulse0.001_dt{dt:g}", i, imp + [f"numerics.dt_scale={dt:g}"],
+              f"I{i:g}_cg_impulse0.001_dt0.025") for i in (1e-3, 2e-3) for dt in (0.1, 0.05, 0.025)]
     # Before/after of the 0.5 vector kernel: the 0.4 default runs above,
     # repeated with the same config by the 0.5 binary (`run --binary`).
     runs += [(f"I{i:g}_v050_cg_impulse0.001", i, imp, f"I{i:g}_cg_impulse0.001")
