@@ -128,6 +128,9 @@ def study():
     # depends on I (2026-12-18, evening; seed 11, 0.5 binary).
     runs += [(f"I{i:g}_cg_impulse0.001_dt{dt:g}", i, imp + [f"numerics.dt_scale={dt:g}"],
               f"I{i:g}_cg_impulse0.001_dt0.025") for i in (1e-3, 2e-3) for dt in (0.1, 0.05, 0.025)]
+    # ... and a second seed there, for the boundary of a dt that depends on I.
+    runs += [(f"I{i:g}_s12_cg_impulse0.001_dt{dt:g}", i, imp + seed + [f"numerics.dt_scale={dt:g}"],
+              f"I{i:g}_s12_cg_impulse0.001_dt0.025") for i in (1e-3, 2e-3) for dt in (0.1, 0.05, 0.025)]
     # Before/after of the 0.5 vector kernel: the 0.4 default runs above,
     # repeated with the same config by the 0.5 binary (`run --binary`).
     runs += [(f"I{i:g}_v050_cg_impulse0.001", i, imp, f"I{i:g}_cg_impulse0.001")
