@@ -252,6 +252,10 @@ def time_step_series():
          scan("I0.001_cg_impulse0.001", None, (0.025, 0.05, 0.1)), None),
         ("I = 2e-3, seed 11", "<",
          scan("I0.002_cg_impulse0.001", None, (0.025, 0.05, 0.1)), None),
+        ("I = 1e-3, seed 12", ">",
+         scan("I0.001_s12_cg_impulse0.001", None, (0.025, 0.05, 0.1)), None),
+        ("I = 2e-3, seed 12", "p",
+         scan("I0.002_s12_cg_impulse0.001", None, (0.025, 0.05, 0.1)), None),
     ]
 
 
