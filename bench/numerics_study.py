@@ -135,6 +135,12 @@ def study():
     # repeated with the same config by the 0.5 binary (`run --binary`).
     runs += [(f"I{i:g}_v050_cg_impulse0.001", i, imp, f"I{i:g}_cg_impulse0.001")
              for i in (5e-3, 5e-2, 5e-4)]
+    # Before/after of the 0.6 kernel (8-row blocks, sweep window 8): the 0.5
+    # default runs above, repeated with the same config (`run --binary`).
+    # The window changes the sweep order, so these are other trajectories.
+    runs += [(f"I{i:g}_v060_cg_impulse0.001", i, imp, f"I{i:g}_v050_cg_impulse0.001")
+             for i in (5e-3, 5e-4, 5e-2)]
+    runs += [("I0.005_s12_v060_cg_impulse0.001", 5e-3, imp + seed, "I0.005_s12_cg_impulse0.001")]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

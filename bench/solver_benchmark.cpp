@@ -13,7 +13,7 @@
 // inside the sweep (rows x sweeps / solver wall time), per core, and per
 // second of processor time (which a loaded machine disturbs less), sweeps
 // per step, rows per step, the share of rows in vector blocks of fewer than
-// four rows (row_blocks.hpp), wall seconds per unit strain, and the ratio of the
+// eight rows (row_blocks.hpp), wall seconds per unit strain, and the ratio of the
 // old variant's wall time per unit strain to each variant's at the same
 // thread count, all measured in this one run (the machine is shared: compare
 // ratios). GRANULAR_BENCH_CANDIDATE adds a variant of one's own.

@@ -1,7 +1,13 @@
 #include "granular/contact_solver.hpp"
 
+#include "granular/spin_barrier.hpp"
+
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <utility>
 
 namespace granular {
 
@@ -40,6 +46,14 @@ inline void apply_impulse(const ContactRow& c, const Vec3& dr, Vec3* v, Vec3* w,
     const Vec3 torque_dir = c.normal.cross(dr);
     w[c.i] -= gi.spin_gain * torque_dir;
     w[c.j] -= gj.spin_gain * torque_dir;
+}
+
+// Thread `me` of `team` takes items [first, last) of `count`: contiguous
+// shares that differ by at most one.
+inline std::pair<int, int> share(int count, int me, int team) {
+    const int base = count / team, extra = count % team;
+    const int first = me * base + std::min(me, extra);
+    return {first, first + base + (me < extra ? 1 : 0)};
 }
 
 }  // namespace
@@ -262,14 +276,14 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                                grains.velocity.data()->data() + components);
         spin_start_.assign(grains.spin.data()->data(), grains.spin.data()->data() + components);
     }
-#pragma omp parallel num_threads(threads_) if (threads_ > 1)
-    {
-        // Every thread keeps its own copy of the box velocity and of the
-        // sums, and updates them from the same strip sums in the same order:
-        // the copies are identical, and the only synchronisation is the
-        // barrier that ends each half-sweep. The strip sums are kept in two
-        // buffers by sweep parity: a buffer is rewritten two sweeps later,
-        // after barriers that every thread passes only once it has read it.
+    // The sweeps, run by thread `me` of `team`. Every thread keeps its own
+    // copy of the box velocity and of the sums, and updates them from the
+    // same strip sums in the same order: the copies are identical, and the
+    // only synchronisation is the barrier that ends each half-sweep (and the
+    // conjugate-gradient move). The strip sums are kept in two buffers by
+    // sweep parity: a buffer is rewritten two sweeps later, after barriers
+    // that every thread passes only once it has read it.
+    auto sweeps = [&](int me, int team, SpinBarrier& barrier) {
         double Ly_rate = cell.Ly_rate;
         double stress_yy = syy;
         // Conjugate gradient: sum |correction|^2 of the last two sweeps, and
@@ -303,17 +317,19 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                     beta = norm2_last / norm2_before;
                     if (beta > 1.0) beta = 0.0;
                 }
-                // Component by component over flat arrays, so that the
-                // loop vectorises.
-                double* const v = grains.velocity.data()->data();
-                double* const w = grains.spin.data()->data();
-                double* const pv = velocity_direction_.data();
-                double* const pw = spin_direction_.data();
-                double* const v0 = velocity_start_.data();
-                double* const w0 = spin_start_.data();
+                // Component by component over flat arrays that do not
+                // alias, so that the loop vectorises (without the `simd` the
+                // compiler kept it scalar: ~10 % of a step, perf, 0.5).
+                double* const __restrict v = grains.velocity.data()->data();
+                double* const __restrict w = grains.spin.data()->data();
+                double* const __restrict pv = velocity_direction_.data();
+                double* const __restrict pw = spin_direction_.data();
+                double* const __restrict v0 = velocity_start_.data();
+                double* const __restrict w0 = spin_start_.data();
                 const int components = static_cast<int>(3 * grains.size());
-#pragma omp for schedule(static)
-                for (int d = 0; d < components; ++d) {
+                const auto [first, last] = share(components, me, team);
+#pragma omp simd
+                for (int d = first; d < last; ++d) {
                     const double move_v = beta * pv[d];
                     const double move_w = beta * pw[d];
                     pv[d] = move_v + (v[d] - v0[d]);
@@ -323,6 +339,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                     v0[d] = v[d];
                     w0[d] = w[d];
                 }
+                barrier.arrive_and_wait();
                 const double move_box = beta * box_direction;
                 box_direction = move_box + (Ly_rate - box_start);
                 Ly_rate += move_box;
@@ -334,8 +351,8 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
             for (int q = 0; q < parities; ++q) {
                 const int parity = forward ? q : parities - 1 - q;
                 const double dilation_rate = Ly_rate / cell.Ly;
-#pragma omp for schedule(static)
-                for (int t = 0; t < per_parity; ++t) {
+                const auto [first, last] = share(per_parity, me, team);
+                for (int t = first; t < last; ++t) {
                     const int strip = parity + parities * t;
                     sums[strip] =
                         use_blocks_
@@ -345,6 +362,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                             : sweep_strip(strip, forward, beta, dilation_rate, dt,
                                           stop.penetration_tolerance, track_overlap, grains);
                 }
+                barrier.arrive_and_wait();
                 double d_syy = 0.0;
                 for (int t = 0; t < per_parity; ++t) {
                     const SweepSums& part = sums[parity + parities * t];
@@ -370,10 +388,11 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                 // them on the final velocities before stopping.
                 if (local.converged && stop.penetration_tolerance > 0.0) {
                     const double dilation_rate = Ly_rate / cell.Ly;
-#pragma omp for schedule(static)
-                    for (int strip = 0; strip < strips; ++strip)
+                    const auto [first, last] = share(strips, me, team);
+                    for (int strip = first; strip < last; ++strip)
                         strip_check_[strip] = verify_strip(strip, dilation_rate, dt,
                                                            stop.penetration_tolerance, grains);
+                    barrier.arrive_and_wait();
                     double worst = 0.0;
                     for (int strip = 0; strip < strips; ++strip)
                         worst = std::max(worst, strip_check_[strip]);
@@ -385,11 +404,24 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
             norm2_last = total.change_norm2;
             stress_change_last = total.d_syy;
         }
-#pragma omp master
-        {
+        if (me == 0) {
             stats = local;
             cell.Ly_rate = Ly_rate;
         }
+    };
+    if (threads_ > 1) {
+        std::unique_ptr<SpinBarrier> barrier;
+#pragma omp parallel num_threads(threads_)
+        {
+            // The team may be smaller than asked for (OMP_THREAD_LIMIT).
+#pragma omp single
+            barrier = std::make_unique<SpinBarrier>(omp_get_num_threads());
+            sweeps(omp_get_thread_num(), omp_get_num_threads(), *barrier);
+        }
+    } else {
+        // Outside a parallel region: no OpenMP team and no barrier at all.
+        SpinBarrier alone(1);
+        sweeps(0, 1, alone);
     }
     if (use_blocks_) blocks_.store_impulses(rows_);
     return stats;

@@ -5,9 +5,14 @@
 #include <algorithm>
 #include <stdexcept>
 
-#if defined(__AVX2__) && defined(__FMA__)
+// The widest vector unit this build may use: AVX-512 (8 lanes, one block per
+// step of the kernel) or AVX2 with FMA (4 lanes, a block in two halves).
+#if defined(__AVX512F__) && defined(__AVX512DQ__)
 #include <immintrin.h>
-#define GRANULAR_ROW_BLOCKS 1
+#define GRANULAR_ROW_BLOCKS 8
+#elif defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define GRANULAR_ROW_BLOCKS 4
 #else
 #define GRANULAR_ROW_BLOCKS 0
 #endif
@@ -125,107 +130,200 @@ SweepSums RowBlocks::sweep(int strip, bool forward, bool conjugate, bool track_o
 
 #if GRANULAR_ROW_BLOCKS
 
+// GCC 12 warns that the "undefined" source operand inside its own AVX-512
+// intrinsics (unpack, sqrt, extract) may be used uninitialized; it is not.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 namespace {
 
-using V = __m256d;
+// The few vector operations the kernel needs, once per instruction set, so
+// that the kernel below is written once. `M` is a lane mask.
+#if GRANULAR_ROW_BLOCKS == 8
+struct Lanes {
+    using V = __m512d;
+    using M = __mmask8;
+    static constexpr int kWidth = 8;
+    static V load(const double* p) { return _mm512_load_pd(p); }
+    static void store(double* p, V a) { _mm512_store_pd(p, a); }
+    static V set1(double x) { return _mm512_set1_pd(x); }
+    static V add(V a, V b) { return _mm512_add_pd(a, b); }
+    static V sub(V a, V b) { return _mm512_sub_pd(a, b); }
+    static V mul(V a, V b) { return _mm512_mul_pd(a, b); }
+    static V div(V a, V b) { return _mm512_div_pd(a, b); }
+    static V sqrt(V a) { return _mm512_sqrt_pd(a); }
+    static V max(V a, V b) { return _mm512_max_pd(a, b); }
+    static V abs(V a) { return _mm512_abs_pd(a); }
+    static V fmadd(V a, V b, V c) { return _mm512_fmadd_pd(a, b, c); }    // a b + c
+    static V fmsub(V a, V b, V c) { return _mm512_fmsub_pd(a, b, c); }    // a b - c
+    static V fnmadd(V a, V b, V c) { return _mm512_fnmadd_pd(a, b, c); }  // c - a b
+    static M greater(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
+    static V select(M m, V yes, V no) { return _mm512_mask_blend_pd(m, no, yes); }
+    static V keep(M m, V a) { return _mm512_maskz_mov_pd(m, a); }
+    static void to_array(V a, double* out) { _mm512_storeu_pd(out, a); }
+};
+
+// Eight grain vectors into lanes. Each is read as its (x, y) pair and its z,
+// the same pieces the scatter below writes, so a load that follows a store
+// of the same grain is served from the store buffer. The pairs of the even
+// lanes go to one register and those of the odd lanes to another; unpacking
+// them within 128-bit lanes puts x0..x7 and y0..y7 in order.
+inline void gather_lanes(const Vec3* a, const int32_t* idx, __m512d& x, __m512d& y, __m512d& z) {
+    const double* p[8];
+    for (int l = 0; l < 8; ++l) p[l] = a[idx[l]].data();
+    __m512d even = _mm512_castpd128_pd512(_mm_loadu_pd(p[0]));
+    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[2]), 1);
+    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[4]), 2);
+    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[6]), 3);
+    __m512d odd = _mm512_castpd128_pd512(_mm_loadu_pd(p[1]));
+    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[3]), 1);
+    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[5]), 2);
+    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[7]), 3);
+    x = _mm512_unpacklo_pd(even, odd);
+    y = _mm512_unpackhi_pd(even, odd);
+    z = _mm512_set_pd(p[7][2], p[6][2], p[5][2], p[4][2], p[3][2], p[2][2], p[1][2], p[0][2]);
+}
+
+// The first `lanes` lanes back into the grain vectors.
+inline void scatter_lanes(Vec3* a, const int32_t* idx, __m512d x, __m512d y, __m512d z,
+                          int lanes) {
+    const __m512d even = _mm512_unpacklo_pd(x, y);  // (x0 y0) (x2 y2) (x4 y4) (x6 y6)
+    const __m512d odd = _mm512_unpackhi_pd(x, y);   // (x1 y1) (x3 y3) ...
+    const __m128d xy[8] = {_mm512_castpd512_pd128(even),     _mm512_castpd512_pd128(odd),
+                           _mm512_extractf64x2_pd(even, 1), _mm512_extractf64x2_pd(odd, 1),
+                           _mm512_extractf64x2_pd(even, 2), _mm512_extractf64x2_pd(odd, 2),
+                           _mm512_extractf64x2_pd(even, 3), _mm512_extractf64x2_pd(odd, 3)};
+    const __m128d zz[4] = {_mm512_castpd512_pd128(z), _mm512_extractf64x2_pd(z, 1),
+                           _mm512_extractf64x2_pd(z, 2), _mm512_extractf64x2_pd(z, 3)};
+    for (int l = 0; l < lanes; ++l) {
+        double* p = a[idx[l]].data();
+        _mm_storeu_pd(p, xy[l]);
+        if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
+        else _mm_storeh_pd(p + 2, zz[l / 2]);
+    }
+}
+#else
+struct Lanes {
+    using V = __m256d;
+    using M = __m256d;
+    static constexpr int kWidth = 4;
+    static V load(const double* p) { return _mm256_load_pd(p); }
+    static void store(double* p, V a) { _mm256_store_pd(p, a); }
+    static V set1(double x) { return _mm256_set1_pd(x); }
+    static V add(V a, V b) { return _mm256_add_pd(a, b); }
+    static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
+    static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
+    static V div(V a, V b) { return _mm256_div_pd(a, b); }
+    static V sqrt(V a) { return _mm256_sqrt_pd(a); }
+    static V max(V a, V b) { return _mm256_max_pd(a, b); }
+    static V abs(V a) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), a); }
+    static V fmadd(V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); }
+    static V fmsub(V a, V b, V c) { return _mm256_fmsub_pd(a, b, c); }
+    static V fnmadd(V a, V b, V c) { return _mm256_fnmadd_pd(a, b, c); }
+    static M greater(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
+    static V select(M m, V yes, V no) { return _mm256_blendv_pd(no, yes, m); }
+    static V keep(M m, V a) { return _mm256_and_pd(a, m); }
+    static void to_array(V a, double* out) { _mm256_storeu_pd(out, a); }
+};
+
+// Four grain vectors into lanes, read as (x, y) pair and z (see the scatter).
+inline void gather_lanes(const Vec3* a, const int32_t* idx, __m256d& x, __m256d& y, __m256d& z) {
+    const double* p0 = a[idx[0]].data();
+    const double* p1 = a[idx[1]].data();
+    const double* p2 = a[idx[2]].data();
+    const double* p3 = a[idx[3]].data();
+    const __m256d xy02 =
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
+    const __m256d xy13 =
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p1)), _mm_loadu_pd(p3), 1);
+    x = _mm256_unpacklo_pd(xy02, xy13);
+    y = _mm256_unpackhi_pd(xy02, xy13);
+    z = _mm256_set_pd(p3[2], p2[2], p1[2], p0[2]);
+}
+
+inline void scatter_lanes(Vec3* a, const int32_t* idx, __m256d x, __m256d y, __m256d z,
+                          int lanes) {
+    const __m256d xy02 = _mm256_unpacklo_pd(x, y);  // x0 y0 x2 y2
+    const __m256d xy13 = _mm256_unpackhi_pd(x, y);  // x1 y1 x3 y3
+    const __m128d xy[4] = {_mm256_castpd256_pd128(xy02), _mm256_castpd256_pd128(xy13),
+                           _mm256_extractf128_pd(xy02, 1), _mm256_extractf128_pd(xy13, 1)};
+    const __m128d zz[2] = {_mm256_castpd256_pd128(z), _mm256_extractf128_pd(z, 1)};
+    for (int l = 0; l < lanes; ++l) {
+        double* p = a[idx[l]].data();
+        _mm_storeu_pd(p, xy[l]);
+        if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
+        else _mm_storeh_pd(p + 2, zz[l / 2]);
+    }
+}
+#endif
+
+using V = Lanes::V;
+using L = Lanes;
 
 struct V3 {
     V x, y, z;
 };
 
 inline V3 load3(const double* x, const double* y, const double* z) {
-    return {_mm256_load_pd(x), _mm256_load_pd(y), _mm256_load_pd(z)};
+    return {L::load(x), L::load(y), L::load(z)};
 }
-
 inline void store3(double* x, double* y, double* z, const V3& a) {
-    _mm256_store_pd(x, a.x);
-    _mm256_store_pd(y, a.y);
-    _mm256_store_pd(z, a.z);
+    L::store(x, a.x);
+    L::store(y, a.y);
+    L::store(z, a.z);
 }
-
 inline V dot(const V3& a, const V3& b) {
-    return _mm256_fmadd_pd(a.x, b.x, _mm256_fmadd_pd(a.y, b.y, _mm256_mul_pd(a.z, b.z)));
+    return L::fmadd(a.x, b.x, L::fmadd(a.y, b.y, L::mul(a.z, b.z)));
 }
-
 inline V3 cross(const V3& a, const V3& b) {
-    return {_mm256_fmsub_pd(a.y, b.z, _mm256_mul_pd(a.z, b.y)),
-            _mm256_fmsub_pd(a.z, b.x, _mm256_mul_pd(a.x, b.z)),
-            _mm256_fmsub_pd(a.x, b.y, _mm256_mul_pd(a.y, b.x))};
+    return {L::fmsub(a.y, b.z, L::mul(a.z, b.y)), L::fmsub(a.z, b.x, L::mul(a.x, b.z)),
+            L::fmsub(a.x, b.y, L::mul(a.y, b.x))};
 }
-
 // a + s b, a - s b (s per lane)
 inline V3 add_scaled(const V3& a, V s, const V3& b) {
-    return {_mm256_fmadd_pd(s, b.x, a.x), _mm256_fmadd_pd(s, b.y, a.y),
-            _mm256_fmadd_pd(s, b.z, a.z)};
+    return {L::fmadd(s, b.x, a.x), L::fmadd(s, b.y, a.y), L::fmadd(s, b.z, a.z)};
 }
 inline V3 sub_scaled(const V3& a, V s, const V3& b) {
-    return {_mm256_fnmadd_pd(s, b.x, a.x), _mm256_fnmadd_pd(s, b.y, a.y),
-            _mm256_fnmadd_pd(s, b.z, a.z)};
+    return {L::fnmadd(s, b.x, a.x), L::fnmadd(s, b.y, a.y), L::fnmadd(s, b.z, a.z)};
 }
 inline V3 sub(const V3& a, const V3& b) {
-    return {_mm256_sub_pd(a.x, b.x), _mm256_sub_pd(a.y, b.y), _mm256_sub_pd(a.z, b.z)};
+    return {L::sub(a.x, b.x), L::sub(a.y, b.y), L::sub(a.z, b.z)};
 }
 inline V3 add(const V3& a, const V3& b) {
-    return {_mm256_add_pd(a.x, b.x), _mm256_add_pd(a.y, b.y), _mm256_add_pd(a.z, b.z)};
+    return {L::add(a.x, b.x), L::add(a.y, b.y), L::add(a.z, b.z)};
 }
-inline V3 scale(const V3& a, V s) {
-    return {_mm256_mul_pd(a.x, s), _mm256_mul_pd(a.y, s), _mm256_mul_pd(a.z, s)};
-}
-inline V abs_sum(const V3& a) {
-    const V sign = _mm256_set1_pd(-0.0);
-    return _mm256_add_pd(_mm256_add_pd(_mm256_andnot_pd(sign, a.x), _mm256_andnot_pd(sign, a.y)),
-                         _mm256_andnot_pd(sign, a.z));
-}
+inline V3 scale(const V3& a, V s) { return {L::mul(a.x, s), L::mul(a.y, s), L::mul(a.z, s)}; }
+inline V abs_sum(const V3& a) { return L::add(L::add(L::abs(a.x), L::abs(a.y)), L::abs(a.z)); }
 
-// Four grain vectors into lanes. Each is read as its (x, y) pair and its z,
-// the same pieces the scatter below writes, so a load that follows a store
-// of the same grain is served from the store buffer.
 inline V3 gather(const Vec3* a, const int32_t* idx) {
-    const double* p0 = a[idx[0]].data();
-    const double* p1 = a[idx[1]].data();
-    const double* p2 = a[idx[2]].data();
-    const double* p3 = a[idx[3]].data();
-    const V xy02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
-    const V xy13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p1)), _mm_loadu_pd(p3), 1);
-    return {_mm256_unpacklo_pd(xy02, xy13), _mm256_unpackhi_pd(xy02, xy13),
-            _mm256_set_pd(p3[2], p2[2], p1[2], p0[2])};
+    V3 r;
+    gather_lanes(a, idx, r.x, r.y, r.z);
+    return r;
 }
-
-// The first `lanes` lanes back into the grain vectors.
 inline void scatter(Vec3* a, const int32_t* idx, const V3& v, int lanes) {
-    const V xy02 = _mm256_unpacklo_pd(v.x, v.y);  // x0 y0 x2 y2
-    const V xy13 = _mm256_unpackhi_pd(v.x, v.y);  // x1 y1 x3 y3
-    const __m128d z01 = _mm256_castpd256_pd128(v.z);
-    double* p0 = a[idx[0]].data();
-    _mm_storeu_pd(p0, _mm256_castpd256_pd128(xy02));
-    _mm_store_sd(p0 + 2, z01);
-    if (lanes < 2) return;
-    double* p1 = a[idx[1]].data();
-    _mm_storeu_pd(p1, _mm256_castpd256_pd128(xy13));
-    _mm_storeh_pd(p1 + 2, z01);
-    if (lanes < 3) return;
-    const __m128d z23 = _mm256_extractf128_pd(v.z, 1);
-    double* p2 = a[idx[2]].data();
-    _mm_storeu_pd(p2, _mm256_extractf128_pd(xy02, 1));
-    _mm_store_sd(p2 + 2, z23);
-    if (lanes < 4) return;
-    double* p3 = a[idx[3]].data();
-    _mm_storeu_pd(p3, _mm256_extractf128_pd(xy13, 1));
-    _mm_storeh_pd(p3 + 2, z23);
+    scatter_lanes(a, idx, v.x, v.y, v.z, lanes);
 }
 
-// Lanes added in a fixed order (the result must not depend on anything but
-// the rows).
+// Lanes added pairwise in a fixed order (the result must not depend on
+// anything but the rows).
 inline double lane_sum(V a) {
-    alignas(32) double l[4];
-    _mm256_store_pd(l, a);
-    return (l[0] + l[1]) + (l[2] + l[3]);
+    double l[L::kWidth];
+    L::to_array(a, l);
+    for (int width = L::kWidth / 2; width >= 1; width /= 2)
+        for (int k = 0; k < width; ++k) l[k] = l[2 * k] + l[2 * k + 1];
+    return l[0];
 }
 inline double lane_max(V a) {
-    alignas(32) double l[4];
-    _mm256_store_pd(l, a);
-    return std::max(std::max(l[0], l[1]), std::max(l[2], l[3]));
+    double l[L::kWidth];
+    L::to_array(a, l);
+    double m = l[0];
+    for (int k = 1; k < L::kWidth; ++k) m = std::max(m, l[k]);
+    return m;
 }
+
+static_assert(kBlockLanes % L::kWidth == 0, "a block is a whole number of vector registers");
 
 }  // namespace
 
@@ -234,80 +332,85 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
                                   Grains& grains) {
     Vec3* const v = grains.velocity.data();
     Vec3* const w = grains.spin.data();
-    const V beta = _mm256_set1_pd(in.beta);
-    const V dilation = _mm256_set1_pd(in.dilation_rate);
-    const V dt = _mm256_set1_pd(in.dt);
-    const V zero = _mm256_setzero_pd();
-    const V one = _mm256_set1_pd(1.0);
-    const V tolerance = _mm256_set1_pd(in.penetration_tolerance);
-    const V slack = _mm256_set1_pd(kCorrectedOverlapSlack * in.penetration_tolerance);
+    const V beta = L::set1(in.beta);
+    const V dilation = L::set1(in.dilation_rate);
+    const V dt = L::set1(in.dt);
+    const V zero = L::set1(0.0);
+    const V one = L::set1(1.0);
+    const V tolerance = L::set1(in.penetration_tolerance);
+    const V slack = L::set1(kCorrectedOverlapSlack * in.penetration_tolerance);
     V d_syy = zero, d_sxy = zero, abs_change = zero, abs_impulse = zero;
-    V max_violation = _mm256_set1_pd(-1e300), change_norm2 = zero;
+    V max_violation = L::set1(-1e300), change_norm2 = zero;
     for (int k = first; k != stop; k += step) {
         Block& b = blocks_[k];
-        const int lanes = block_lanes_[k];
-        const V3 n = load3(b.nx, b.ny, b.nz);
-        V3 impulse = load3(b.rx, b.ry, b.rz);
-        if constexpr (kConjugate) {
-            // The conjugate-gradient move of the impulses (ContactSolver::solve).
-            BlockDirection& d = directions_[k];
-            const V3 move = scale(load3(d.dx, d.dy, d.dz), beta);
-            store3(d.dx, d.dy, d.dz, add(move, load3(d.cx, d.cy, d.cz)));
-            impulse = add(impulse, move);
+        BlockDirection* const d = kConjugate ? &directions_[k] : nullptr;
+        // A block is one register wide (AVX-512) or two (AVX2). Its rows
+        // touch distinct grains, so the parts may go in either order; they
+        // go in lane order in both sweep directions.
+        for (int part = 0; part * L::kWidth < block_lanes_[k]; ++part) {
+            const int o = part * L::kWidth;  // first lane of this part
+            const int lanes = std::min(L::kWidth, block_lanes_[k] - o);
+            const V3 n = load3(b.nx + o, b.ny + o, b.nz + o);
+            V3 impulse = load3(b.rx + o, b.ry + o, b.rz + o);
+            if constexpr (kConjugate) {
+                // The conjugate-gradient move of the impulses (ContactSolver::solve).
+                const V3 move = scale(load3(d->dx + o, d->dy + o, d->dz + o), beta);
+                store3(d->dx + o, d->dy + o, d->dz + o,
+                       add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
+                impulse = add(impulse, move);
+            }
+            const V3 vi = gather(v, b.i + o), vj = gather(v, b.j + o);
+            const V3 wi = gather(w, b.i + o), wj = gather(w, b.j + o);
+            const V branch_y = L::load(b.branch_y + o);
+            // Relative velocity of the contact points (as relative_velocity()).
+            V3 u = sub(vi, vj);
+            u.x = L::sub(u.x, L::load(b.image_vx + o));
+            u.y = L::fmadd(dilation, branch_y, u.y);
+            const V3 lever_spin =
+                add_scaled(scale(wi, L::load(b.radius_i + o)), L::load(b.radius_j + o), wj);
+            u = sub(u, cross(lever_spin, n));
+            // The local solve (ContactLaw::update), lane by lane.
+            const V un = dot(u, n);
+            const V rn_old = dot(impulse, n);
+            const V gap_rate = L::load(b.gap_rate + o);
+            const V rn = L::fnmadd(L::add(un, gap_rate), L::load(b.inv_a_normal + o), rn_old);
+            if constexpr (kTrackOverlap) {
+                // excess_overlap(): overlap after the step beyond what is allowed.
+                const V gap = L::load(b.gap + o);
+                const V overlap_after = L::sub(zero, L::fmadd(dt, un, gap));
+                const V corrected_to = L::max(zero, L::fmsub(dt, gap_rate, gap));
+                const V allowed = L::max(tolerance, L::add(corrected_to, slack));
+                max_violation = L::max(max_violation, L::sub(overlap_after, allowed));
+            }
+            V3 rt = sub(sub_scaled(impulse, rn_old, n),
+                        scale(sub_scaled(u, un, n), L::load(b.inv_a_tangential + o)));
+            const V rt_norm2 = dot(rt, rt);
+            const V limit = L::mul(L::load(b.friction + o), rn);
+            const auto sliding = L::greater(rt_norm2, L::mul(limit, limit));
+            // Unselected lanes may divide by zero; the selection drops them.
+            const V shrink = L::select(sliding, L::div(limit, L::sqrt(rt_norm2)), one);
+            rt = scale(rt, shrink);
+            const auto pushing = L::greater(rn, zero);
+            const V3 candidate = add_scaled(rt, rn, n);
+            const V3 r_new = {L::keep(pushing, candidate.x), L::keep(pushing, candidate.y),
+                              L::keep(pushing, candidate.z)};
+            const V3 dr = sub(r_new, impulse);
+            store3(b.rx + o, b.ry + o, b.rz + o, r_new);
+            // Equal and opposite on the two grains (apply_impulse()).
+            const V3 torque_dir = cross(n, dr);
+            scatter(v, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr), lanes);
+            scatter(v, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr), lanes);
+            scatter(w, b.i + o, sub_scaled(wi, L::load(b.spin_gain_i + o), torque_dir), lanes);
+            scatter(w, b.j + o, sub_scaled(wj, L::load(b.spin_gain_j + o), torque_dir), lanes);
+            if constexpr (kConjugate) {
+                store3(d->cx + o, d->cy + o, d->cz + o, dr);
+                change_norm2 = L::add(change_norm2, dot(dr, dr));
+            }
+            d_syy = L::fmadd(dr.y, branch_y, d_syy);
+            d_sxy = L::fmadd(dr.x, branch_y, d_sxy);
+            abs_change = L::add(abs_change, abs_sum(dr));
+            abs_impulse = L::add(abs_impulse, abs_sum(r_new));
         }
-        const V3 vi = gather(v, b.i), vj = gather(v, b.j);
-        const V3 wi = gather(w, b.i), wj = gather(w, b.j);
-        const V branch_y = _mm256_load_pd(b.branch_y);
-        // Relative velocity of the contact points (as relative_velocity()).
-        V3 u = sub(vi, vj);
-        u.x = _mm256_sub_pd(u.x, _mm256_load_pd(b.image_vx));
-        u.y = _mm256_fmadd_pd(dilation, branch_y, u.y);
-        const V3 lever_spin = add_scaled(scale(wi, _mm256_load_pd(b.radius_i)),
-                                         _mm256_load_pd(b.radius_j), wj);
-        u = sub(u, cross(lever_spin, n));
-        // The local solve (ContactLaw::update), lane by lane.
-        const V un = dot(u, n);
-        const V rn_old = dot(impulse, n);
-        const V gap_rate = _mm256_load_pd(b.gap_rate);
-        const V rn = _mm256_fnmadd_pd(_mm256_add_pd(un, gap_rate),
-                                      _mm256_load_pd(b.inv_a_normal), rn_old);
-        if constexpr (kTrackOverlap) {
-            // excess_overlap(): overlap after the step beyond what is allowed.
-            const V gap = _mm256_load_pd(b.gap);
-            const V overlap_after = _mm256_sub_pd(zero, _mm256_fmadd_pd(dt, un, gap));
-            const V corrected_to = _mm256_max_pd(zero, _mm256_fmsub_pd(dt, gap_rate, gap));
-            const V allowed = _mm256_max_pd(tolerance, _mm256_add_pd(corrected_to, slack));
-            max_violation = _mm256_max_pd(max_violation, _mm256_sub_pd(overlap_after, allowed));
-        }
-        V3 rt = sub(sub_scaled(impulse, rn_old, n),
-                    scale(sub_scaled(u, un, n), _mm256_load_pd(b.inv_a_tangential)));
-        const V rt_norm2 = dot(rt, rt);
-        const V limit = _mm256_mul_pd(_mm256_load_pd(b.friction), rn);
-        const V sliding = _mm256_cmp_pd(rt_norm2, _mm256_mul_pd(limit, limit), _CMP_GT_OQ);
-        // Unselected lanes may divide by zero; the blend drops them.
-        const V shrink = _mm256_blendv_pd(one, _mm256_div_pd(limit, _mm256_sqrt_pd(rt_norm2)), sliding);
-        rt = scale(rt, shrink);
-        const V pushing = _mm256_cmp_pd(rn, zero, _CMP_GT_OQ);
-        const V3 candidate = add_scaled(rt, rn, n);
-        const V3 r_new = {_mm256_and_pd(candidate.x, pushing), _mm256_and_pd(candidate.y, pushing),
-                          _mm256_and_pd(candidate.z, pushing)};
-        const V3 dr = sub(r_new, impulse);
-        store3(b.rx, b.ry, b.rz, r_new);
-        // Equal and opposite on the two grains (apply_impulse()).
-        const V3 torque_dir = cross(n, dr);
-        scatter(v, b.i, add_scaled(vi, _mm256_load_pd(b.inv_mass_i), dr), lanes);
-        scatter(v, b.j, sub_scaled(vj, _mm256_load_pd(b.inv_mass_j), dr), lanes);
-        scatter(w, b.i, sub_scaled(wi, _mm256_load_pd(b.spin_gain_i), torque_dir), lanes);
-        scatter(w, b.j, sub_scaled(wj, _mm256_load_pd(b.spin_gain_j), torque_dir), lanes);
-        if constexpr (kConjugate) {
-            BlockDirection& d = directions_[k];
-            store3(d.cx, d.cy, d.cz, dr);
-            change_norm2 = _mm256_add_pd(change_norm2, dot(dr, dr));
-        }
-        d_syy = _mm256_fmadd_pd(dr.y, branch_y, d_syy);
-        d_sxy = _mm256_fmadd_pd(dr.x, branch_y, d_sxy);
-        abs_change = _mm256_add_pd(abs_change, abs_sum(dr));
-        abs_impulse = _mm256_add_pd(abs_impulse, abs_sum(r_new));
     }
     SweepSums sums;
     sums.d_syy = lane_sum(d_syy);
@@ -319,11 +422,15 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
     return sums;
 }
 
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
 #else
 
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums RowBlocks::sweep_blocks(int, int, int, const SweepInputs&, Grains&) {
-    throw std::logic_error("RowBlocks::sweep: this build has no vector kernel (AVX2 and FMA)");
+    throw std::logic_error("RowBlocks::sweep: this build has no vector kernel (AVX-512, or AVX2 and FMA)");
 }
 
 #endif

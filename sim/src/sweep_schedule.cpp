@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace granular {
 
@@ -26,28 +27,26 @@ namespace {
 constexpr int kLookAhead = 64;
 
 // Greedy: take the first pending row that shares no grain with the last
-// kSweepWindow - 1 rows placed; if none within the look-ahead, the first
-// pending row (counted as a conflict).
+// kSweepWindow - 1 rows placed in the strip; if none within the look-ahead,
+// the first pending row (counted as a conflict). `last_placed[g]` is the
+// position at which grain g was last placed; positions run on across
+// strips, and each strip starts kSweepWindow past the previous one, so that
+// the window never reaches back into another strip.
 void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
-                const std::vector<int32_t>& gj, std::vector<char>& used, int* out,
+                const std::vector<int32_t>& gj, std::vector<char>& used,
+                std::vector<long long>& last_placed, long long& position, int* out,
                 int& conflicts) {
+    position += kSweepWindow;
     int head = 0;
-    for (int placed = 0; placed < n; ++placed) {
+    for (int placed = 0; placed < n; ++placed, ++position) {
+        const long long oldest_allowed = position - kSweepWindow;  // may be reused
         int pick = -1;
         int scanned = 0;
         for (int k = head; k < n && scanned < kLookAhead; ++k) {
             if (used[k]) continue;
             ++scanned;
-            const int32_t a = gi[rows[k]], b = gj[rows[k]];
-            bool clash = false;
-            for (int back = 1; back < kSweepWindow && back <= placed; ++back) {
-                const int r = out[placed - back];
-                if (gi[r] == a || gi[r] == b || gj[r] == a || gj[r] == b) {
-                    clash = true;
-                    break;
-                }
-            }
-            if (!clash) {
+            if (last_placed[gi[rows[k]]] <= oldest_allowed &&
+                last_placed[gj[rows[k]]] <= oldest_allowed) {
                 pick = k;
                 break;
             }
@@ -58,6 +57,8 @@ void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
         }
         used[pick] = 1;
         out[placed] = rows[pick];
+        last_placed[gi[rows[pick]]] = position;
+        last_placed[gj[rows[pick]]] = position;
         while (head < n && used[head]) ++head;
     }
 }
@@ -81,10 +82,14 @@ void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& gr
     }
     order.resize(n);
     std::vector<char> used(n, 0);
+    int32_t grains = 0;
+    for (int k = 0; k < n; ++k) grains = std::max({grains, grain_i[k] + 1, grain_j[k] + 1});
+    std::vector<long long> last_placed(grains, std::numeric_limits<long long>::min() / 2);
+    long long position = 0;
     for (int s = 0; s < strips; ++s) {
         const int b = schedule.strip_begin[s], e = schedule.strip_begin[s + 1];
-        interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, order.data() + b,
-                   schedule.window_conflicts);
+        interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, last_placed, position,
+                   order.data() + b, schedule.window_conflicts);
         // `used` is indexed by position within the strip: clear what this strip set.
         std::fill(used.begin(), used.begin() + (e - b), 0);
     }

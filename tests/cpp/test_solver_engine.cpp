@@ -140,7 +140,9 @@ TEST(SweepSchedule, NoGrainRecursInAWindowAndStripsOfOneParityShareNoGrain) {
             }
         }
     EXPECT_EQ(clashing_rows, sch.window_conflicts);
-    EXPECT_LT(sch.window_conflicts, static_cast<int>(rows.size()) / 50);
+    // Rare: this packing's strips hold ~100-200 rows, and only their last
+    // few rows may clash (16 distinct grains are needed for 8 rows).
+    EXPECT_LT(sch.window_conflicts, static_cast<int>(rows.size()) / 25);
     std::vector<std::set<int>> grains_of(sch.strips);
     for (int s = 0; s < sch.strips; ++s)
         for (int k = sch.begin(s); k < sch.end(s); ++k) {
@@ -462,7 +464,7 @@ TEST(ConjugateGradient, OneAndTwoThreadsGiveBitIdenticalRuns) {
 // The vector kernel (row_blocks.hpp) against the scalar sweep.
 
 TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {
-    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX2/FMA";
+    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX-512 or AVX2/FMA";
     const Simulation& sim = sheared_packing(0.3);
     StepProblem p = step_problem(sim);
     p.solver.solve(p.cell, p.g, p.baro, sim.dt(), impulse_rule(1e-3, 50));  // builds the blocks
@@ -501,7 +503,7 @@ TEST(RowBlocks, VectorSweepIsTheScalarSweepUpToRounding) {
     // leave the same velocities, box velocity and impulses, to rounding. Run
     // with and without the conjugate gradient and with the overlap bound, on
     // a frictional packing (sticking, sliding and opening contacts).
-    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX2/FMA";
+    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX-512 or AVX2/FMA";
     const Simulation& sim = sheared_packing(0.3);
     for (bool cg : {false, true}) {
         StoppingCriterion stop = stress_rule(0.0, 1e-6, sim);  // never met: a fixed sweep count

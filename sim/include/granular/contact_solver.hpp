@@ -163,7 +163,7 @@ private:
     // 1/m, radius and R/I per grain, packed so that one update reads them
     // from one place.
     std::vector<GrainLever> lever_;
-    // The rows four to a block for the vector kernel (row_blocks.hpp),
+    // The rows eight to a block for the vector kernel (row_blocks.hpp),
     // rebuilt at the first solve after build().
     RowBlocks blocks_;
     bool use_blocks_ = RowBlocks::available();

@@ -1,5 +1,5 @@
 #pragma once
-// The contact rows of one step packed four to a block for a vectorised
+// The contact rows of one step packed eight to a block for a vectorised
 // Gauss–Seidel sweep.
 //
 // A block holds up to kBlockLanes consecutive rows of the sweep order (one
@@ -7,11 +7,14 @@
 // block one after the other or all at once gives the same numbers, because
 // no row reads a velocity that another row of the block writes. Sweeping the
 // blocks forward (backward) therefore is the scalar sweep over the same row
-// order forward (backward), with the four local solves done in the four
-// lanes of one AVX2 register: the same iteration, up to the rounding of
-// fused multiply-adds and of the order in which the sums are added.
+// order forward (backward), with the eight local solves done in the lanes
+// of one AVX-512 register (or of two AVX2 registers, one after the other):
+// the same iteration, up to the rounding of fused multiply-adds and of the
+// order in which the sums are added. The block layout is the same for every
+// instruction set, so that the blocks, like the sweep order, depend on the
+// rows alone.
 //
-// The block stores each field as four lanes (structure of arrays inside the
+// The block stores each field as eight lanes (structure of arrays inside the
 // block), so a field is one vector load; the grains' velocities and spins
 // are gathered from and scattered back to the grain arrays.
 #include "granular/contact_law.hpp"
@@ -26,7 +29,10 @@ namespace granular {
 
 struct ContactRow;
 
-inline constexpr int kBlockLanes = 4;
+// Rows per block: one AVX-512 register of doubles. It may not exceed
+// kSweepWindow, or blocks would break wherever a grain recurs.
+inline constexpr int kBlockLanes = 8;
+static_assert(kBlockLanes <= kSweepWindow);
 
 // What one sweep over some rows adds up (see ContactSolver::solve).
 struct SweepSums {
@@ -52,7 +58,7 @@ struct SweepInputs {
 
 class RowBlocks {
 public:
-    // True when this build has the vector kernel (AVX2 and FMA).
+    // True when this build has the vector kernel (AVX-512, or AVX2 and FMA).
     static bool available();
 
     // Blocks from the rows in sweep order and their strips; the per-row
@@ -77,7 +83,7 @@ public:
     // Rows in blocks of fewer than kBlockLanes rows (a grain recurred).
     int rows_in_partial_blocks() const { return partial_rows_; }
 
-    struct alignas(32) Block {
+    struct alignas(64) Block {
         double nx[kBlockLanes], ny[kBlockLanes], nz[kBlockLanes];
         double rx[kBlockLanes], ry[kBlockLanes], rz[kBlockLanes];  // impulse
         double branch_y[kBlockLanes], image_vx[kBlockLanes];
@@ -88,7 +94,7 @@ public:
         double spin_gain_i[kBlockLanes], spin_gain_j[kBlockLanes];
         int32_t i[kBlockLanes], j[kBlockLanes];
     };
-    struct alignas(32) BlockDirection {
+    struct alignas(64) BlockDirection {
         double dx[kBlockLanes], dy[kBlockLanes], dz[kBlockLanes];  // direction
         double cx[kBlockLanes], cy[kBlockLanes], cz[kBlockLanes];  // last change
     };

@@ -18,8 +18,10 @@
 
 namespace granular {
 
-// Consecutive rows that touch distinct grains (8 grains for 4 rows).
-constexpr int kSweepWindow = 4;
+// Consecutive rows that touch distinct grains (16 grains for 8 rows): the
+// rows of a vector block (row_blocks.hpp). A property of the order, not of
+// the machine: every build sweeps the same order.
+constexpr int kSweepWindow = 8;
 // Largest number of strips; more would only add bookkeeping.
 constexpr int kMaxStrips = 16;
 
