@@ -51,6 +51,7 @@ struct Measurement {
     double rows_per_step = 0;
     double partial_block_share = 0;  // rows in vector blocks of fewer than 4 rows
     double wall_per_strain = 0, rebuilds_per_step = 0;
+    int strips = 0;  // of the last step (sweep_schedule.hpp)
 };
 
 Measurement measure(const std::string& text, std::vector<std::string> overrides, int threads,
@@ -81,6 +82,7 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     m.rows_per_step = rows / steps;
     m.partial_block_share = sim.solver().vector_sweep() ? partial / rows : 0.0;
     m.rebuilds_per_step = static_cast<double>(sim.pair_list().rebuilds() - rebuilds0) / steps;
+    m.strips = sim.solver().schedule().strips;
     const double steps_per_strain = 1.0 / (cfg.shear_rate() * cfg.time_step());
     m.wall_per_strain = wall / steps * steps_per_strain;
     return m;
@@ -109,9 +111,9 @@ int main(int argc, char** argv) {
     }
 
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
-                "CPU s | sweeps/step | rows/step | rows in partial blocks | list rebuilds/step | "
+                "CPU s | sweeps/step | rows/step | strips | rows in partial blocks | list rebuilds/step | "
                 "wall s per unit strain | old / this |\n"
-                "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int n : sizes) {
         const std::string text = base_config(n);
         Simulation prep(parse_config(text, "benchmark", {"numerics.preparation_time=40"}));
@@ -142,11 +144,12 @@ int main(int argc, char** argv) {
             }
             for (std::size_t k = 0; k < rows.size(); ++k) {
                 const Measurement& m = *rows[k];
-                std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %.1f %% | %.3f "
-                            "| %.2f | ",
+                std::printf("| %d | %s | %d | %.3g | %.3g | %.3g | %.1f | %.0f | %d | %.1f %% | "
+                            "%.3f | %.2f | ",
                             n, names[k].c_str(), threads, m.updates_per_second,
                             m.updates_per_second / threads, m.updates_per_cpu_second,
-                            m.sweeps_per_step, m.rows_per_step, 100.0 * m.partial_block_share,
+                            m.sweeps_per_step, m.rows_per_step, m.strips,
+                            100.0 * m.partial_block_share,
                             m.rebuilds_per_step, m.wall_per_strain);
                 if (rows[k] == &old) std::printf("1 |\n");
                 else std::printf("%.2f |\n", old.wall_per_strain / m.wall_per_strain);

@@ -65,22 +65,29 @@ void ContactSolver::prepare_grain_data(const Grains& grains) {
                      grains.radius[i] * grains.inv_inertia[i]};
 }
 
-void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
-                          const std::vector<CandidatePair>& pairs, double gap_cutoff,
-                          const FrictionField& friction, double dt, double overlap_correction,
-                          const std::vector<WarmStartEntry>& previous) {
-    prepare_grain_data(grains);
-    double r_max = 0.0;
-    for (double r : grains.radius) r_max = std::max(r_max, r);
-    const int strips = strip_count(cell.Lz, 2.0 * r_max + gap_cutoff);
-
-    scratch_.clear();
-    row_strip_.clear();
-    row_i_.clear();
-    row_j_.clear();
-    std::size_t p = 0;  // cursor into `previous` (same order as the rows made here)
-    for (const CandidatePair& pair : pairs) {
-        const int i = pair.i, j = pair.j;
+void ContactSolver::make_rows(const ShearedCell& cell, const Grains& grains,
+                              const std::vector<CandidatePair>& pairs, int first_pair,
+                              int last_pair, double gap_cutoff, const FrictionField& friction,
+                              double dt, double overlap_correction,
+                              const std::vector<WarmStartEntry>& previous, int strips,
+                              RowChunk& out) const {
+    out.rows.clear();
+    out.strip.clear();
+    out.i.clear();
+    out.j.clear();
+    if (first_pair >= last_pair) return;
+    // Cursor into `previous` (sorted like the pairs): from the first entry
+    // of the first pair on, so that a chunk matches what a pass over all
+    // pairs would.
+    const CandidatePair& start = pairs[first_pair];
+    std::size_t p = static_cast<std::size_t>(
+        std::lower_bound(previous.begin(), previous.end(), start,
+                         [](const WarmStartEntry& e, const CandidatePair& q) {
+                             return e.i != q.i ? e.i < q.i : e.j < q.j;
+                         }) -
+        previous.begin());
+    for (int k = first_pair; k < last_pair; ++k) {
+        const int i = pairs[k].i, j = pairs[k].j;
         const Vec3& xi = grains.position[i];
         const Vec3& xj = grains.position[j];
         const ImageShift image = cell.nearest_image(xi, xj);
@@ -117,17 +124,70 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
         if (p < previous.size() && previous[p].i == i && previous[p].j == j &&
             previous[p].image == image)
             c.impulse = previous[p].impulse;
-        scratch_.push_back(c);
-        row_strip_.push_back(strip_of(xi.z() - 0.5 * d.z(), cell.Lz, strips));
-        row_i_.push_back(i);
-        row_j_.push_back(j);
+        out.rows.push_back(c);
+        out.strip.push_back(strip_of(xi.z() - 0.5 * d.z(), cell.Lz, strips));
+        out.i.push_back(i);
+        out.j.push_back(j);
     }
-    schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_);
-    rows_.resize(scratch_.size());
-    row_of_made_.resize(scratch_.size());
-    for (std::size_t k = 0; k < order_.size(); ++k) {
+}
+
+void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
+                          const std::vector<CandidatePair>& pairs, double gap_cutoff,
+                          const FrictionField& friction, double dt, double overlap_correction,
+                          const std::vector<WarmStartEntry>& previous) {
+    prepare_grain_data(grains);
+    double r_max = 0.0;
+    for (double r : grains.radius) r_max = std::max(r_max, r);
+    const int strips = strip_count(cell.Lz, 2.0 * r_max + gap_cutoff);
+    const int n_pairs = static_cast<int>(pairs.size());
+    // The pairs in one contiguous chunk per thread; the chunks' rows, put
+    // one after the other, are the rows a single pass makes, so the result
+    // does not depend on the thread count.
+    const int team = threads_ > 1 && n_pairs >= min_pairs_per_thread_ * threads_ ? threads_ : 1;
+    chunks_.resize(team);
+    if (team == 1) {
+        make_rows(cell, grains, pairs, 0, n_pairs, gap_cutoff, friction, dt, overlap_correction,
+                  previous, strips, chunks_[0]);
+        std::swap(scratch_, chunks_[0].rows);
+        std::swap(row_strip_, chunks_[0].strip);
+        std::swap(row_i_, chunks_[0].i);
+        std::swap(row_j_, chunks_[0].j);
+    } else {
+        std::vector<std::size_t> offset(team + 1, 0);
+#pragma omp parallel num_threads(team)
+        {
+            const int me = omp_get_thread_num(), size = omp_get_num_threads();
+            for (int t = me; t < team; t += size) {
+                const auto [first, last] = share(n_pairs, t, team);
+                make_rows(cell, grains, pairs, first, last, gap_cutoff, friction, dt,
+                          overlap_correction, previous, strips, chunks_[t]);
+            }
+#pragma omp barrier
+#pragma omp single
+            {
+                for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunks_[t].rows.size();
+                scratch_.resize(offset[team]);
+                row_strip_.resize(offset[team]);
+                row_i_.resize(offset[team]);
+                row_j_.resize(offset[team]);
+            }
+            for (int t = me; t < team; t += size) {
+                const RowChunk& c = chunks_[t];
+                std::copy(c.rows.begin(), c.rows.end(), scratch_.begin() + offset[t]);
+                std::copy(c.strip.begin(), c.strip.end(), row_strip_.begin() + offset[t]);
+                std::copy(c.i.begin(), c.i.end(), row_i_.begin() + offset[t]);
+                std::copy(c.j.begin(), c.j.end(), row_j_.begin() + offset[t]);
+            }
+        }
+    }
+    schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_, team);
+    const int n_rows = static_cast<int>(scratch_.size());
+    rows_.resize(n_rows);
+    row_of_made_.resize(n_rows);
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    for (int k = 0; k < n_rows; ++k) {
         rows_[k] = scratch_[order_[k]];
-        row_of_made_[order_[k]] = static_cast<int>(k);
+        row_of_made_[order_[k]] = k;
     }
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);

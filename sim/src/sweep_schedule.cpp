@@ -9,7 +9,11 @@ namespace granular {
 int strip_count(double Lz, double reach) {
     const int fit = reach > 0.0 ? static_cast<int>(std::floor(Lz / reach)) : kMaxStrips;
     if (fit < 2) return 1;
-    return std::min(fit - fit % 2, kMaxStrips);
+    if (fit < 4) return 2;
+    // A multiple of 4, so that each half-sweep has an even number of
+    // strips and two threads get as many each (with 6, one thread sweeps
+    // two strips while the other sweeps one and waits).
+    return std::min(fit - fit % 4, kMaxStrips);
 }
 
 int strip_of(double z, double Lz, int strips) {
@@ -67,7 +71,7 @@ void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
 
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   std::vector<int>& order) {
+                   std::vector<int>& order, int threads) {
     const int n = static_cast<int>(strip.size());
     schedule.strips = strips;
     schedule.window_conflicts = 0;
@@ -81,18 +85,25 @@ void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& gr
         for (int k = 0; k < n; ++k) by_strip[fill[strip[k]]++] = k;
     }
     order.resize(n);
-    std::vector<char> used(n, 0);
     int32_t grains = 0;
     for (int k = 0; k < n; ++k) grains = std::max({grains, grain_i[k] + 1, grain_j[k] + 1});
-    std::vector<long long> last_placed(grains, std::numeric_limits<long long>::min() / 2);
-    long long position = 0;
-    for (int s = 0; s < strips; ++s) {
-        const int b = schedule.strip_begin[s], e = schedule.strip_begin[s + 1];
-        interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, last_placed, position,
-                   order.data() + b, schedule.window_conflicts);
-        // `used` is indexed by position within the strip: clear what this strip set.
-        std::fill(used.begin(), used.begin() + (e - b), 0);
+    // Strips are ordered independently of each other, so threads may take
+    // them in any split: each thread has its own marks and positions.
+    int conflicts = 0;
+#pragma omp parallel num_threads(threads) if (threads > 1) reduction(+ : conflicts)
+    {
+        std::vector<char> used;
+        std::vector<long long> last_placed(grains, std::numeric_limits<long long>::min() / 2);
+        long long position = 0;
+#pragma omp for schedule(static)
+        for (int s = 0; s < strips; ++s) {
+            const int b = schedule.strip_begin[s], e = schedule.strip_begin[s + 1];
+            used.assign(e - b, 0);  // indexed by position within the strip
+            interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, last_placed, position,
+                       order.data() + b, conflicts);
+        }
     }
+    schedule.window_conflicts = conflicts;
 }
 
 }  // namespace granular

@@ -2,6 +2,8 @@
 #include "test_helpers.hpp"
 
 #include <gtest/gtest.h>
+#include <cmath>
+#include <vector>
 
 using namespace granular;
 using granular::testing::cube;
@@ -190,4 +192,19 @@ TEST(LeesEdwards, WarmStartFollowsTheWrapOfTheShearOffset) {
     // it by 0.035 in x, hence 2.0003); the unrelabelled k = (-1, 1, 0) would
     // point one box length away.
     EXPECT_NEAR(b.norm(), 2.0, 1e-3);
+}
+
+// The inlined rounding of nearest_image() is std::lround, halves and the
+// neighbours of halves included.
+TEST(NearestImage, NearestIntegerIsLround) {
+    std::vector<double> xs = {0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994,
+                              -0.49999999999999994, 1e9 + 0.5, -1e9 - 0.5};
+    for (double h = -3.5; h <= 3.5; h += 0.5) {
+        xs.push_back(h);
+        xs.push_back(std::nextafter(h, 10.0));
+        xs.push_back(std::nextafter(h, -10.0));
+    }
+    for (int k = 0; k < 1000; ++k) xs.push_back(-4.0 + 8.0 * k / 999.0);
+    for (double x : xs)
+        EXPECT_EQ(ShearedCell::nearest_integer(x), static_cast<int>(std::lround(x))) << x;
 }

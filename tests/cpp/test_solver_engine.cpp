@@ -108,8 +108,10 @@ void sequential_gauss_seidel(std::vector<ContactRow> rows, Grains& g, ShearedCel
 }  // namespace
 
 TEST(SweepSchedule, StripCountFollowsTheBox) {
-    EXPECT_EQ(strip_count(10.0, 2.7), 2);   // 3 reaches fit: the even count below
+    EXPECT_EQ(strip_count(10.0, 2.7), 2);   // 3 reaches fit: 2 strips
     EXPECT_EQ(strip_count(11.0, 2.7), 4);
+    EXPECT_EQ(strip_count(20.0, 2.7), 4);   // 7 fit: the multiple of 4 below
+    EXPECT_EQ(strip_count(22.0, 2.7), 8);
     EXPECT_EQ(strip_count(5.0, 2.7), 1);    // fewer than two reaches
     EXPECT_EQ(strip_count(1000.0, 2.7), kMaxStrips);
     EXPECT_EQ(strip_of(-0.5, 10.0, 4), 3);  // periodic
@@ -377,6 +379,45 @@ TEST(Threads, OneAndTwoThreadsGiveBitIdenticalRuns) {
     ASSERT_GE(two.solver().schedule().strips, 4);
     EXPECT_TRUE(same_state(one, two));
     EXPECT_EQ(one.samples().size(), two.samples().size());
+}
+
+TEST(Threads, RowsMadeByTwoOrThreeThreadsAreTheRowsOfOne) {
+    // build() splits the candidate pairs into one chunk per thread, each
+    // with its own warm-start cursor, and schedules strips in parallel.
+    const Simulation sim = sheared_for(1, 5);
+    std::vector<WarmStartEntry> previous;
+    sim.solver().export_warm_start(previous);
+    ASSERT_GT(previous.size(), 100u);
+    NeighborSearch search;
+    std::vector<CandidatePair> pairs;
+    const double gap_cutoff = 0.05, r_max = sim.config().grains.radius_max;
+    search.find_pairs(sim.cell(), sim.grains().position, sim.grains().radius,
+                      2.0 * r_max + gap_cutoff, gap_cutoff, pairs);
+    auto built = [&](int threads) {
+        ContactSolver solver;
+        solver.set_threads(threads);
+        solver.set_min_pairs_per_thread(1);  // the threaded path on a small packing
+        solver.build(sim.cell(), sim.grains(), pairs, gap_cutoff, friction_field(sim.config()),
+                     sim.dt(), sim.config().numerics.overlap_correction, previous);
+        return solver;
+    };
+    const ContactSolver one = built(1);
+    int warm = 0;
+    for (const ContactRow& c : one.rows()) warm += c.impulse.isZero(0.0) ? 0 : 1;
+    ASSERT_GT(warm, 100);
+    for (int threads : {2, 3}) {
+        const ContactSolver many = built(threads);
+        ASSERT_EQ(many.rows().size(), one.rows().size()) << threads;
+        EXPECT_EQ(many.schedule().strip_begin, one.schedule().strip_begin) << threads;
+        EXPECT_EQ(many.schedule().window_conflicts, one.schedule().window_conflicts);
+        int differing = 0;
+        for (std::size_t k = 0; k < one.rows().size(); ++k) {
+            const ContactRow &a = one.rows()[k], &b = many.rows()[k];
+            differing += a.i != b.i || a.j != b.j || a.impulse != b.impulse ||
+                         a.normal != b.normal || a.gap != b.gap || !(a.image == b.image);
+        }
+        EXPECT_EQ(differing, 0) << threads << " threads";
+    }
 }
 
 namespace {

@@ -123,6 +123,10 @@ public:
                      const StoppingCriterion& stop);
 
     void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+    // build() makes the rows with one thread when there are fewer candidate
+    // pairs than this per thread: below, the fork costs more than it saves.
+    // (Settable so that tests reach the threaded path on small packings.)
+    void set_min_pairs_per_thread(int pairs) { min_pairs_per_thread_ = pairs < 1 ? 1 : pairs; }
     // The vector kernel (the default where the build has it) or the scalar
     // one: the same iteration up to rounding (tests compare the two).
     void set_vector_sweep(bool on) {
@@ -156,6 +160,18 @@ private:
     double verify_strip(int strip, double dilation_rate, double dt, double penetration_tolerance,
                         const Grains& grains) const;
     void prepare_grain_data(const Grains& grains);
+    // The rows of the pairs [first_pair, last_pair), in pair order, with
+    // their strips and grains (a chunk of build()).
+    struct RowChunk {
+        std::vector<ContactRow> rows;
+        std::vector<int> strip;
+        std::vector<int32_t> i, j;
+    };
+    void make_rows(const ShearedCell& cell, const Grains& grains,
+                   const std::vector<CandidatePair>& pairs, int first_pair, int last_pair,
+                   double gap_cutoff, const FrictionField& friction, double dt,
+                   double overlap_correction, const std::vector<WarmStartEntry>& previous,
+                   int strips, RowChunk& out) const;
 
     std::vector<ContactRow> rows_;
     std::vector<ContactRow> scratch_;
@@ -185,7 +201,9 @@ private:
     // Row index of the k-th row made (the inverse of order_): the pair order.
     std::vector<int> row_of_made_;
     std::vector<int32_t> row_i_, row_j_;
+    std::vector<RowChunk> chunks_;  // one per thread of build()
     int threads_ = 1;
+    int min_pairs_per_thread_ = 2000;
 };
 
 // Lexicographic order used for warm-start matching.

@@ -39,11 +39,21 @@ struct ShearedCell {
     // exceeds twice the interaction range).
     ImageShift nearest_image(const Vec3& xi, const Vec3& xj) const {
         ImageShift k;
-        k.ky = static_cast<int>(std::lround((xi.y() - xj.y()) / Ly));
+        k.ky = nearest_integer((xi.y() - xj.y()) / Ly);
         const double dx = xi.x() - xj.x() - k.ky * shear_offset;
-        k.kx = static_cast<int>(std::lround(dx / Lx));
-        k.kz = static_cast<int>(std::lround((xi.z() - xj.z()) / Lz));
+        k.kx = nearest_integer(dx / Lx);
+        k.kz = nearest_integer((xi.z() - xj.z()) / Lz);
         return k;
+    }
+
+    // std::lround (halves away from zero), without its library call: it is
+    // called three times per contact row and step (~3 % of a step, perf).
+    // x - trunc(x) is exact, so this is lround for every |x| < 2^31.
+    static int nearest_integer(double x) {
+        const double whole = std::trunc(x);
+        const double rounded =
+            std::abs(x - whole) >= 0.5 ? whole + std::copysign(1.0, x) : whole;
+        return static_cast<int>(rounded);
     }
 
     // Branch vector from the image k of j to i.

@@ -22,7 +22,7 @@ namespace granular {
 // rows of a vector block (row_blocks.hpp). A property of the order, not of
 // the machine: every build sweeps the same order.
 constexpr int kSweepWindow = 8;
-// Largest number of strips; more would only add bookkeeping.
+// Largest number of strips (a multiple of 4); more would only add bookkeeping.
 constexpr int kMaxStrips = 16;
 
 struct SweepSchedule {
@@ -35,8 +35,9 @@ struct SweepSchedule {
     int end(int s) const { return strip_begin[s + 1]; }
 };
 
-// Even number of strips, each at least `reach` wide, at most kMaxStrips; 1
-// when Lz holds fewer than two reaches.
+// Number of strips, each at least `reach` wide, at most kMaxStrips: a
+// multiple of 4 when Lz holds four reaches, else 2, or 1 when Lz holds
+// fewer than two reaches.
 int strip_count(double Lz, double reach);
 
 // Strip of a height z (any real z; periodic in Lz).
@@ -45,8 +46,9 @@ int strip_of(double z, double Lz, int strips);
 // From each row's strip and grains, the sweep order: order[k] is the input
 // row placed at position k. Rows of one strip are contiguous; within a strip
 // the input order is kept as far as the window rule allows.
+// `threads` share the strips; the order does not depend on it.
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   std::vector<int>& order);
+                   std::vector<int>& order, int threads = 1);
 
 }  // namespace granular
