@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace granular {
 
@@ -30,40 +31,56 @@ namespace {
 // look-ahead always finds one in a packing.
 constexpr int kLookAhead = 64;
 
+// Per thread: the grains of a strip's rows and the list of pending rows.
+struct StripScratch {
+    std::vector<std::pair<int32_t, int32_t>> grains;
+    std::vector<int> next;  // next pending row in input order (n: none)
+};
+
 // Greedy: take the first pending row that shares no grain with the last
 // kSweepWindow - 1 rows placed in the strip; if none within the look-ahead,
-// the first pending row (counted as a conflict). `last_placed[g]` is the
+// the first pending row (counted as a conflict). The pending rows form a
+// list in input order, so the scan never steps over a row already placed;
+// their grains are copied next to each other first. `last_placed[g]` is the
 // position at which grain g was last placed; positions run on across
 // strips, and each strip starts kSweepWindow past the previous one, so that
 // the window never reaches back into another strip.
 void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
-                const std::vector<int32_t>& gj, std::vector<char>& used,
-                std::vector<long long>& last_placed, long long& position, int* out,
-                int& conflicts) {
+                const std::vector<int32_t>& gj, StripScratch& scratch,
+                std::vector<int>& last_placed, int& position, int* out, int& conflicts) {
+    scratch.grains.resize(n);
+    scratch.next.resize(n);
+    for (int k = 0; k < n; ++k) {
+        scratch.grains[k] = {gi[rows[k]], gj[rows[k]]};
+        scratch.next[k] = k + 1;
+    }
+    const std::pair<int32_t, int32_t>* grains = scratch.grains.data();
+    int* next = scratch.next.data();
     position += kSweepWindow;
     int head = 0;
     for (int placed = 0; placed < n; ++placed, ++position) {
-        const long long oldest_allowed = position - kSweepWindow;  // may be reused
-        int pick = -1;
+        const int oldest_allowed = position - kSweepWindow;  // may be reused
+        int pick = -1, before = -1;  // the pick and the pending row before it
         int scanned = 0;
-        for (int k = head; k < n && scanned < kLookAhead; ++k) {
-            if (used[k]) continue;
-            ++scanned;
-            if (last_placed[gi[rows[k]]] <= oldest_allowed &&
-                last_placed[gj[rows[k]]] <= oldest_allowed) {
+        for (int k = head, previous = -1; k < n && scanned < kLookAhead;
+             previous = k, k = next[k], ++scanned) {
+            if (last_placed[grains[k].first] <= oldest_allowed &&
+                last_placed[grains[k].second] <= oldest_allowed) {
                 pick = k;
+                before = previous;
                 break;
             }
         }
         if (pick < 0) {
             pick = head;
+            before = -1;
             ++conflicts;
         }
-        used[pick] = 1;
+        if (before < 0) head = next[pick];
+        else next[before] = next[pick];
         out[placed] = rows[pick];
-        last_placed[gi[rows[pick]]] = position;
-        last_placed[gj[rows[pick]]] = position;
-        while (head < n && used[head]) ++head;
+        last_placed[grains[pick].first] = position;
+        last_placed[grains[pick].second] = position;
     }
 }
 
@@ -92,15 +109,14 @@ void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& gr
     int conflicts = 0;
 #pragma omp parallel num_threads(threads) if (threads > 1) reduction(+ : conflicts)
     {
-        std::vector<char> used;
-        std::vector<long long> last_placed(grains, std::numeric_limits<long long>::min() / 2);
-        long long position = 0;
+        StripScratch scratch;
+        std::vector<int> last_placed(grains, std::numeric_limits<int>::min() / 2);
+        int position = 0;
 #pragma omp for schedule(static)
         for (int s = 0; s < strips; ++s) {
             const int b = schedule.strip_begin[s], e = schedule.strip_begin[s + 1];
-            used.assign(e - b, 0);  // indexed by position within the strip
-            interleave(by_strip.data() + b, e - b, grain_i, grain_j, used, last_placed, position,
-                       order.data() + b, conflicts);
+            interleave(by_strip.data() + b, e - b, grain_i, grain_j, scratch, last_placed,
+                       position, order.data() + b, conflicts);
         }
     }
     schedule.window_conflicts = conflicts;
