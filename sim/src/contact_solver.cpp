@@ -1,6 +1,7 @@
 #include "granular/contact_solver.hpp"
 
 #include "granular/spin_barrier.hpp"
+#include "granular/thread_policy.hpp"
 
 #include <omp.h>
 
@@ -475,7 +476,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         {
             // The team may be smaller than asked for (OMP_THREAD_LIMIT).
 #pragma omp single
-            barrier = std::make_unique<SpinBarrier>(omp_get_num_threads());
+            barrier = std::make_unique<SpinBarrier>(omp_get_num_threads(), wait_passively_);
             sweeps(omp_get_thread_num(), omp_get_num_threads(), *barrier);
         }
     } else {

@@ -19,6 +19,7 @@
 #include "granular/row_blocks.hpp"
 #include "granular/sheared_cell.hpp"
 #include "granular/sweep_schedule.hpp"
+#include "granular/thread_policy.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -204,6 +205,7 @@ private:
     std::vector<RowChunk> chunks_;  // one per thread of build()
     int threads_ = 1;
     int min_pairs_per_thread_ = 2000;
+    bool wait_passively_ = threads_wait_passively();  // how the barrier waits
 };
 
 // Lexicographic order used for warm-start matching.

@@ -1,14 +1,16 @@
 #pragma once
 // A barrier for the threads of one contact solve that waits by spinning.
 //
-// A Gauss–Seidel sweep at N = 1000 takes ~30 microseconds and needs three
+// A Gauss–Seidel sweep at N = 1000 takes ~25 microseconds and needs three
 // barriers, so a barrier must cost well under a microsecond. libgomp's
 // barrier makes a futex system call at every completion, even when nobody
 // sleeps (~2 microseconds on this virtual machine, ~10 % of a step at one
 // thread, perf/strace, simulator 0.5). Here the last thread to arrive only
 // bumps a generation counter that the others watch. The solver runs at most
 // as many threads as cores (thread_policy.hpp); should a thread lose its
-// core anyway, the waiters yield after a while instead of burning it.
+// core anyway, the waiters yield after a while instead of burning it. With
+// OMP_WAIT_POLICY=PASSIVE (shared cores, e.g. tests run side by side) they
+// yield at once.
 #include <atomic>
 #include <thread>
 
@@ -16,7 +18,8 @@ namespace granular {
 
 class SpinBarrier {
 public:
-    explicit SpinBarrier(int parties) : parties_(parties) {}
+    explicit SpinBarrier(int parties, bool yield_at_once = false)
+        : parties_(parties), spins_before_yield_(yield_at_once ? 0 : kSpinsBeforeYield) {}
     SpinBarrier(const SpinBarrier&) = delete;
     SpinBarrier& operator=(const SpinBarrier&) = delete;
 
@@ -31,7 +34,7 @@ public:
             return;
         }
         for (long spins = 0; generation_.load(std::memory_order_acquire) == generation; ++spins)
-            if (spins > kSpinsBeforeYield) std::this_thread::yield();
+            if (spins >= spins_before_yield_) std::this_thread::yield();
     }
 
 private:
@@ -39,6 +42,7 @@ private:
     // sizes the solver is run at, far shorter than a scheduler time slice.
     static constexpr long kSpinsBeforeYield = 1L << 16;
     const int parties_;
+    const long spins_before_yield_;
     std::atomic<int> arrived_{0};
     std::atomic<unsigned> generation_{0};
 };

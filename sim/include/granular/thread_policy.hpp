@@ -15,4 +15,9 @@ namespace granular {
 // the re-execution failed, in which case the run goes on unchanged).
 void reexec_with_spinning_threads(char** argv);
 
+// True when OMP_WAIT_POLICY asks waiting threads to give up their core
+// (PASSIVE, any case): the solver's own barrier (spin_barrier.hpp) then
+// yields at once instead of spinning first.
+bool threads_wait_passively();
+
 }  // namespace granular
