@@ -141,6 +141,12 @@ def study():
     runs += [(f"I{i:g}_v060_cg_impulse0.001", i, imp, f"I{i:g}_v050_cg_impulse0.001")
              for i in (5e-3, 5e-4, 5e-2)]
     runs += [("I0.005_s12_v060_cg_impulse0.001", 5e-3, imp + seed, "I0.005_s12_cg_impulse0.001")]
+    # At I = 5e-4 the 0.4-0.6 defaults give Phi 0.002 above the strict
+    # reference (several sigma) and mu_eff ~0.005 below: is it the impulse
+    # tolerance? The default numerics with a tighter one (2026-12-18, late).
+    runs += [(f"I0.0005_cg_impulse{tol:g}", 5e-4,
+              cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={tol:g}",
+                    "numerics.max_sweeps=5000"], "I0.0005_strict") for tol in (1e-4, 3e-4)]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

@@ -9,10 +9,14 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-int layer_of(double y, double Ly, int layers) {
-    int l = static_cast<int>(std::floor(y / Ly * layers));
-    l %= layers;
+// Layer q of any integer, periodic in `layers`.
+int wrap_layer(int q, int layers) {
+    const int l = q % layers;
     return l < 0 ? l + layers : l;
+}
+
+int layer_of(double y, double Ly, int layers) {
+    return wrap_layer(static_cast<int>(std::floor(y / Ly * layers)), layers);
 }
 
 }  // namespace
@@ -101,7 +105,7 @@ void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
         const int last = static_cast<int>(std::floor((x.y() + r) / h));
         for (int q = first; q <= last; ++q) {
             const double vol = sphere_slab_volume(r, q * h - x.y(), (q + 1) * h - x.y());
-            const int lq = ((q % layers_) + layers_) % layers_;
+            const int lq = wrap_layer(q, layers_);
             d[5 * lq + 2] += weight * vol / layer_volume;
         }
         // Kinetic stress into the grain's own layer.
@@ -133,7 +137,7 @@ void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
         for (int q = first; q <= last; ++q) {
             const double part = (std::min(hi, (q + 1) * h) - std::max(lo, q * h)) / span;
             if (part <= 0.0) continue;
-            const int lq = ((q % layers_) + layers_) % layers_;
+            const int lq = wrap_layer(q, layers_);
             d[5 * lq + 3] += weight * part * sxy;
             d[5 * lq + 4] += weight * part * syy;
         }

@@ -34,6 +34,7 @@ struct FrictionField {
     double mu_upper = 0.0;
     double interface_fraction = 1.0;  // 1: one material everywhere
     double at(double y, double Ly) const {
+        if (mu_lower == mu_upper) return mu_lower;  // one material: no division per row
         double s = y / Ly;
         s -= std::floor(s);
         return s < interface_fraction ? mu_lower : mu_upper;
