@@ -147,6 +147,24 @@ def study():
     runs += [(f"I0.0005_cg_impulse{tol:g}", 5e-4,
               cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={tol:g}",
                     "numerics.max_sweeps=5000"], "I0.0005_strict") for tol in (1e-4, 3e-4)]
+    # ... it is not (Phi stays ~0.606 at 1e-4 and 3e-4): which of the other
+    # two differences from the strict numerics, the conjugate gradient or
+    # the Verlet skin, is it?
+    imp3 = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3"]
+    runs += [("I0.0005_plain_impulse0.001", 5e-4, imp3 + ['numerics.acceleration="none"'],
+              "I0.0005_strict"),
+             ("I0.0005_cg_impulse0.001_skin0", 5e-4, cg + imp3 + ["numerics.skin=0"],
+              "I0.0005_strict")]
+    # ... neither (the skin changes nothing, bit for bit; plain sweeps give
+    # the same Phi): the strict rule at the default dt, with plain sweeps,
+    # sheared less far (the offset is ~10 sigma).
+    runs += [("I0.0005_plain_impulse0.0001", 5e-4,
+              ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4",
+               "numerics.max_sweeps=5000", 'numerics.acceleration="none"'], "I0.0005_strict",
+              (3.0, 1.0))]
+    # ... and is the one strict reference at 5e-4 typical? A second
+    # realisation (seed 12), sheared less far.
+    runs += [("I0.0005_s12_strict", 5e-4, STRICT_NUMERICS + seed, None, (3.0, 1.0))]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

@@ -35,8 +35,15 @@ measured 3.9e-6 s per grain-step at I = 5e-3 and 1000 grains with the
 default numerics, and 4.3e-6 s at 5000 grains: the table is now ~1.4 times
 high at 5e-3, and the blocks keep large packings almost as fast per row
 (size exponent ~0.05 instead of 0.30), so runs of 5000 grains are
-overestimated up to ~2 times. The table and exponent are kept until they
-are re-measured across I; finished runs of a profile replace them.
+overestimated up to ~2 times. Simulator 0.6 (8-row blocks, no system call
+per barrier) measured, one simulation per core with one other on the second
+core (bench/numerics_study.py, N = 1000, whole runs including preparation):
+1.1e-6 s per grain-step at I = 5e-4, 3.0e-6 at 5e-3 and 2.5e-6 at 5e-2;
+`make bench` on the idle machine, 2.1e-6 at 5e-3. So the table is about right
+at 5e-4, where the per-step work outside the sweeps (rows, schedule, layer
+profiles) is half of a step, and ~2-3 times high at I >= 5e-3. The table and
+exponent are kept until they are re-measured across I; finished runs of a
+profile replace them.
 
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and
