@@ -195,10 +195,9 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     blocks_current_ = false;
 }
 
-SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta,
-                                                    double dilation_rate, double dt,
-                                                    double penetration_tolerance,
-                                                    bool track_overlap, Grains& grains) {
+SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta, double dilation_rate,
+                                     double dt, double penetration_tolerance, bool track_overlap,
+                                     Grains& grains) {
     const int b = schedule_.begin(strip), e = schedule_.end(strip);
     const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
     // One instance per combination, so that the hot loop carries no work and

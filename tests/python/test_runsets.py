@@ -213,7 +213,7 @@ def test_malformed_profile_is_a_one_line_error(tmp_path, fake_binary):
     ("preparation_time = 20.0", "preparation_tim = 20.0",
      "unknown simulator key numerics.preparation_tim"),
     ("frictions = [0.1, 0.5]", "frictions = [0.1, \"x\"]", "sets.friction.frictions[1]"),
-    ("inertia = [5e-3, 1e-2]\nstrain = 0.3", "inertia = [5e-3, 1e-2]\nstrain = [0.3]",
+    ("inertia = [8e-3, 2e-2]\nstrain = 0.3", "inertia = [8e-3, 2e-2]\nstrain = [0.3]",
      "strain has 1 values for 2"),
     ("inertia_range = [8e-3, 3e-2]", "inertia_range = [8e-3, 2e-1]", "inside the series"),
 ])

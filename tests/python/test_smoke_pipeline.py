@@ -83,9 +83,7 @@ def test_critical_json(tables):
         assert entry["n_fit_points"] >= 2 and entry["fit_I_max"] > 0
         assert len(entry["fit_runs"]) == entry["n_fit_points"]
         assert set(entry["reduced_chi2"]) == {"phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit"}
-    crit = PROFILE.sets["critical"]
-    expected = "mono" if crit["radius_min"] == crit["radius_max"] else "poly"
-    assert critical["materials"]["0.5"]["dispersity"] == expected
+    assert critical["materials"]["0.5"]["dispersity"] == "mono"
     assert critical["inertia_sweep"]["friction"] == 0.2
 
 
