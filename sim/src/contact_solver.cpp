@@ -181,7 +181,8 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
             }
         }
     }
-    schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_, order_, team);
+    schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_,
+                  static_cast<int>(grains.size()), order_, team);
     const int n_rows = static_cast<int>(scratch_.size());
     rows_.resize(n_rows);
     row_of_made_.resize(n_rows);

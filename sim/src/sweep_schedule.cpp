@@ -88,7 +88,7 @@ void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
 
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   std::vector<int>& order, int threads) {
+                   int grains, std::vector<int>& order, int threads) {
     const int n = static_cast<int>(strip.size());
     schedule.strips = strips;
     schedule.window_conflicts = 0;
@@ -102,8 +102,6 @@ void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& gr
         for (int k = 0; k < n; ++k) by_strip[fill[strip[k]]++] = k;
     }
     order.resize(n);
-    int32_t grains = 0;
-    for (int k = 0; k < n; ++k) grains = std::max({grains, grain_i[k] + 1, grain_j[k] + 1});
     // Strips are ordered independently of each other, so threads may take
     // them in any split: each thread has its own marks and positions.
     int conflicts = 0;

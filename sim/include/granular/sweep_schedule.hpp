@@ -46,9 +46,10 @@ int strip_of(double z, double Lz, int strips);
 // From each row's strip and grains, the sweep order: order[k] is the input
 // row placed at position k. Rows of one strip are contiguous; within a strip
 // the input order is kept as far as the window rule allows.
-// `threads` share the strips; the order does not depend on it.
+// `grains` bounds the grain indices; `threads` share the strips (the order
+// does not depend on it).
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   std::vector<int>& order, int threads = 1);
+                   int grains, std::vector<int>& order, int threads = 1);
 
 }  // namespace granular
