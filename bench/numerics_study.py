@@ -165,6 +165,15 @@ def study():
     # ... and is the one strict reference at 5e-4 typical? A second
     # realisation (seed 12), sheared less far.
     runs += [("I0.0005_s12_strict", 5e-4, STRICT_NUMERICS + seed, None, (3.0, 1.0))]
+    # ... the two strict runs differ by 6 sigma in Phi: two more realisations
+    # (seeds 13, 14) of the default and the strict numerics, so that the
+    # comparison at 5e-4 rests on the spread over seeds (2026-12-18, night).
+    for s in (13, 14):
+        runs += [(f"I0.0005_s{s}_default", 5e-4, imp + [f"grains.seed={s}"],
+                  f"I0.0005_s{s}_strict", (3.0, 1.0))]
+    for s in (13, 14):
+        runs += [(f"I0.0005_s{s}_strict", 5e-4, STRICT_NUMERICS + [f"grains.seed={s}"], None,
+                  (3.0, 1.0))]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]

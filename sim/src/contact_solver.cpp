@@ -2,6 +2,7 @@
 
 #include "granular/spin_barrier.hpp"
 #include "granular/thread_policy.hpp"
+#include "granular/thread_share.hpp"
 
 #include <omp.h>
 
@@ -47,14 +48,6 @@ inline void apply_impulse(const ContactRow& c, const Vec3& dr, Vec3* v, Vec3* w,
     const Vec3 torque_dir = c.normal.cross(dr);
     w[c.i] -= gi.spin_gain * torque_dir;
     w[c.j] -= gj.spin_gain * torque_dir;
-}
-
-// Thread `me` of `team` takes items [first, last) of `count`: contiguous
-// shares that differ by at most one.
-inline std::pair<int, int> share(int count, int me, int team) {
-    const int base = count / team, extra = count % team;
-    const int first = me * base + std::min(me, extra);
-    return {first, first + base + (me < extra ? 1 : 0)};
 }
 
 }  // namespace
@@ -145,6 +138,7 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     // one after the other, are the rows a single pass makes, so the result
     // does not depend on the thread count.
     const int team = threads_ > 1 && n_pairs >= min_pairs_per_thread_ * threads_ ? threads_ : 1;
+    build_team_ = team;
     chunks_.resize(team);
     if (team == 1) {
         make_rows(cell, grains, pairs, 0, n_pairs, gap_cutoff, friction, dt, overlap_correction,
@@ -319,7 +313,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     const int per_parity = strips / parities;
     record_changes_ = stop.conjugate_gradient;
     if (use_blocks_) {
-        if (!blocks_current_) blocks_.build(rows_, lever_, schedule_);
+        if (!blocks_current_) blocks_.build(rows_, lever_, schedule_, build_team_);
         blocks_current_ = true;
         blocks_.load_impulses(rows_);
     }

@@ -1,6 +1,9 @@
 #include "granular/neighbor_search.hpp"
 
 #include "granular/config.hpp"
+#include "granular/thread_share.hpp"
+
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -54,7 +57,40 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
         for (int i = 0; i < n_grains; ++i) cell_grains_[fill[grain_cell_[i]]++] = i;
     }
 
-    for (int i = 0; i < n_grains; ++i) {
+    // Grains i in one contiguous chunk per thread. A chunk's pairs all have
+    // their i in it, so the chunks' sorted lists, put one after the other in
+    // thread order, are the sorted list of one pass (bit for bit).
+    const int team = threads_ > 1 && n_grains >= min_grains_per_thread_ * threads_ ? threads_ : 1;
+    chunk_pairs_.resize(team);
+    if (team == 1) {
+        collect_pairs(cell, position, radius, gap_cutoff, 0, n_grains, out);
+        return;
+    }
+    std::vector<std::size_t> offset(team + 1, 0);
+#pragma omp parallel num_threads(team)
+    {
+        const int me = omp_get_thread_num(), size = omp_get_num_threads();
+        for (int t = me; t < team; t += size) {
+            const auto [first, last] = share(n_grains, t, team);
+            collect_pairs(cell, position, radius, gap_cutoff, first, last, chunk_pairs_[t]);
+        }
+#pragma omp barrier
+#pragma omp single
+        {
+            for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunk_pairs_[t].size();
+            out.resize(offset[team]);
+        }
+        for (int t = me; t < team; t += size)
+            std::copy(chunk_pairs_[t].begin(), chunk_pairs_[t].end(), out.begin() + offset[t]);
+    }
+}
+
+void NeighborSearch::collect_pairs(const ShearedCell& cell, const std::vector<Vec3>& position,
+                                   const std::vector<double>& radius, double gap_cutoff,
+                                   int first, int last, std::vector<CandidatePair>& out) const {
+    out.clear();
+    const double L[3] = {cell.Lx, cell.Ly, cell.Lz};
+    for (int i = first; i < last; ++i) {
         const Vec3& xi = position[i];
         const int cy = cell_coordinate(xi.y(), L[1], n_[1]);
         const int cz = cell_coordinate(xi.z(), L[2], n_[2]);

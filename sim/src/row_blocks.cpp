@@ -31,18 +31,19 @@ void SweepSums::add(const SweepSums& o) {
 bool RowBlocks::available() { return GRANULAR_ROW_BLOCKS != 0; }
 
 void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<GrainLever>& lever,
-                      const SweepSchedule& schedule) {
-    blocks_.clear();
-    block_lanes_.clear();
-    block_first_row_.clear();
-    strip_block_begin_.assign(schedule.strips + 1, 0);
-    partial_rows_ = 0;
-    for (int s = 0; s < schedule.strips; ++s) {
-        strip_block_begin_[s] = static_cast<int>(blocks_.size());
+                      const SweepSchedule& schedule, int threads) {
+    const int strips = schedule.strips;
+    const int team = std::clamp(threads, 1, strips);
+    strip_lanes_.resize(strips);
+    // Pass 1, a strip per thread at a time: cut each strip's rows into
+    // blocks (the next rows while their grains are new to the block).
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    for (int s = 0; s < strips; ++s) {
+        std::vector<int>& cut = strip_lanes_[s];
+        cut.clear();
         int k = schedule.begin(s);
         const int end = schedule.end(s);
         while (k < end) {
-            // Take the next rows while their grains are new to the block.
             int lanes = 0;
             int32_t seen[2 * kBlockLanes];
             while (k + lanes < end && lanes < kBlockLanes) {
@@ -55,47 +56,68 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
                 seen[2 * lanes + 1] = c.j;
                 ++lanes;
             }
-            Block b{};
-            for (int l = 0; l < kBlockLanes; ++l) {
-                if (l >= lanes) {
-                    // An empty lane: it reads the grains of lane 0, solves
-                    // to a zero impulse (1/a = 0, no impulse, gap far open)
-                    // and is never written back.
-                    b.i[l] = b.i[0];
-                    b.j[l] = b.j[0];
-                    b.gap[l] = 1e300;
-                    continue;
-                }
-                const ContactRow& c = rows[k + l];
-                const GrainLever& gi = lever[c.i];
-                const GrainLever& gj = lever[c.j];
-                b.nx[l] = c.normal.x();
-                b.ny[l] = c.normal.y();
-                b.nz[l] = c.normal.z();
-                b.branch_y[l] = c.branch_y;
-                b.image_vx[l] = c.image_vx;
-                b.inv_a_normal[l] = c.law.inv_a_normal;
-                b.inv_a_tangential[l] = c.law.inv_a_tangential;
-                b.friction[l] = c.law.friction;
-                b.gap_rate[l] = c.gap_rate;
-                b.gap[l] = c.gap;
-                b.radius_i[l] = gi.radius;
-                b.radius_j[l] = gj.radius;
-                b.inv_mass_i[l] = gi.inv_mass;
-                b.inv_mass_j[l] = gj.inv_mass;
-                b.spin_gain_i[l] = gi.spin_gain;
-                b.spin_gain_j[l] = gj.spin_gain;
-                b.i[l] = c.i;
-                b.j[l] = c.j;
-            }
-            blocks_.push_back(b);
-            block_lanes_.push_back(lanes);
-            block_first_row_.push_back(k);
+            cut.push_back(lanes);
+            k += lanes;
+        }
+    }
+    // Where each strip's blocks begin, and each block's first row.
+    strip_block_begin_.assign(strips + 1, 0);
+    for (int s = 0; s < strips; ++s)
+        strip_block_begin_[s + 1] = strip_block_begin_[s] + static_cast<int>(strip_lanes_[s].size());
+    const int n_blocks = strip_block_begin_[strips];
+    blocks_.resize(n_blocks);
+    block_lanes_.resize(n_blocks);
+    block_first_row_.resize(n_blocks);
+    partial_rows_ = 0;
+    for (int s = 0; s < strips; ++s) {
+        int k = schedule.begin(s);
+        for (int q = 0; q < static_cast<int>(strip_lanes_[s].size()); ++q) {
+            const int b = strip_block_begin_[s] + q, lanes = strip_lanes_[s][q];
+            block_lanes_[b] = lanes;
+            block_first_row_[b] = k;
             if (lanes < kBlockLanes) partial_rows_ += lanes;
             k += lanes;
         }
     }
-    strip_block_begin_[schedule.strips] = static_cast<int>(blocks_.size());
+    // Pass 2: copy the rows' constants into the blocks.
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    for (int b = 0; b < n_blocks; ++b) {
+        const int k = block_first_row_[b], lanes = block_lanes_[b];
+        Block& out = blocks_[b];
+        out = Block{};
+        for (int l = 0; l < kBlockLanes; ++l) {
+            if (l >= lanes) {
+                // An empty lane: it reads the grains of lane 0, solves to a
+                // zero impulse (1/a = 0, no impulse, gap far open) and is
+                // never written back.
+                out.i[l] = out.i[0];
+                out.j[l] = out.j[0];
+                out.gap[l] = 1e300;
+                continue;
+            }
+            const ContactRow& c = rows[k + l];
+            const GrainLever& gi = lever[c.i];
+            const GrainLever& gj = lever[c.j];
+            out.nx[l] = c.normal.x();
+            out.ny[l] = c.normal.y();
+            out.nz[l] = c.normal.z();
+            out.branch_y[l] = c.branch_y;
+            out.image_vx[l] = c.image_vx;
+            out.inv_a_normal[l] = c.law.inv_a_normal;
+            out.inv_a_tangential[l] = c.law.inv_a_tangential;
+            out.friction[l] = c.law.friction;
+            out.gap_rate[l] = c.gap_rate;
+            out.gap[l] = c.gap;
+            out.radius_i[l] = gi.radius;
+            out.radius_j[l] = gj.radius;
+            out.inv_mass_i[l] = gi.inv_mass;
+            out.inv_mass_j[l] = gj.inv_mass;
+            out.spin_gain_i[l] = gi.spin_gain;
+            out.spin_gain_j[l] = gj.spin_gain;
+            out.i[l] = c.i;
+            out.j[l] = c.j;
+        }
+    }
 }
 
 void RowBlocks::load_impulses(const std::vector<ContactRow>& rows) {

@@ -40,14 +40,17 @@ const Simulation& sheared_packing(double friction) {
     return it->second;
 }
 
-// Rows of the packing's current state, built as a step would (no warm start).
-ContactSolver rows_of(const Simulation& sim, double gap_cutoff) {
+// Rows of the packing's current state, built as a step would (no warm start),
+// by `threads` threads (on the threaded path even for a small packing).
+ContactSolver rows_of(const Simulation& sim, double gap_cutoff, int threads = 1) {
     NeighborSearch search;
     std::vector<CandidatePair> pairs;
     const double r_max = sim.config().grains.radius_max;
     search.find_pairs(sim.cell(), sim.grains().position, sim.grains().radius,
                       2.0 * r_max + gap_cutoff, gap_cutoff, pairs);
     ContactSolver solver;
+    solver.set_threads(threads);
+    solver.set_min_pairs_per_thread(1);
     solver.build(sim.cell(), sim.grains(), pairs, gap_cutoff, friction_field(sim.config()),
                  sim.dt(), sim.config().numerics.overlap_correction, {});
     return solver;
@@ -61,8 +64,8 @@ struct StepProblem {
     BarostatState baro;
 };
 
-StepProblem step_problem(const Simulation& sim) {
-    StepProblem p{rows_of(sim, 0.05), sim.grains(), sim.cell(), BarostatState{}};
+StepProblem step_problem(const Simulation& sim, int threads = 1) {
+    StepProblem p{rows_of(sim, 0.05, threads), sim.grains(), sim.cell(), BarostatState{}};
     p.baro.mass = sim.config().numerics.barostat_mass * p.g.total_mass();
     return p;
 }
@@ -420,6 +423,34 @@ TEST(Threads, RowsMadeByTwoOrThreeThreadsAreTheRowsOfOne) {
     }
 }
 
+TEST(Threads, PairsFoundByTwoOrThreeThreadsAreThePairsOfOne) {
+    // find_pairs collects the pairs of one chunk of grains i per thread,
+    // each sorted, and puts the chunks together in thread order; the list
+    // must be the one-thread list, element for element (images included).
+    const Simulation sim = sheared_for(1, 5);
+    const double gap_cutoff = 0.3, r_max = sim.config().grains.radius_max;
+    auto found = [&](int threads) {
+        NeighborSearch search;
+        search.set_threads(threads);
+        search.set_min_grains_per_thread(1);  // the threaded path on a small packing
+        std::vector<CandidatePair> pairs;
+        search.find_pairs(sim.cell(), sim.grains().position, sim.grains().radius,
+                          2.0 * r_max + gap_cutoff, gap_cutoff, pairs);
+        return pairs;
+    };
+    const std::vector<CandidatePair> one = found(1);
+    ASSERT_GT(one.size(), sim.grains().size());
+    for (int threads : {2, 3}) {
+        const std::vector<CandidatePair> many = found(threads);
+        ASSERT_EQ(many.size(), one.size()) << threads;
+        int differing = 0;
+        for (std::size_t k = 0; k < one.size(); ++k)
+            differing += one[k].i != many[k].i || one[k].j != many[k].j ||
+                         !(one[k].image == many[k].image);
+        EXPECT_EQ(differing, 0) << threads << " threads";
+    }
+}
+
 namespace {
 
 StoppingCriterion conjugate(StoppingCriterion stop) {
@@ -537,6 +568,33 @@ TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {
     EXPECT_EQ(partial, blocks.rows_in_partial_blocks());
     // Most blocks are full: the schedule keeps grains apart in a window.
     EXPECT_LT(blocks.rows_in_partial_blocks(), 0.1 * rows.size());
+}
+
+TEST(RowBlocks, BlocksBuiltByThreeThreadsAreTheBlocksOfOne) {
+    // The strips are cut into blocks side by side and the blocks filled
+    // side by side: the same blocks, and the same solve, bit for bit.
+    if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX-512 or AVX2/FMA";
+    const Simulation& sim = sheared_packing(0.3);
+    auto solved = [&](int threads) {
+        StepProblem p = step_problem(sim, threads);
+        p.solver.solve(p.cell, p.g, p.baro, sim.dt(), impulse_rule(1e-3, 50));
+        return p;
+    };
+    const StepProblem one = solved(1), three = solved(3);
+    const RowBlocks &a = one.solver.row_blocks(), &b = three.solver.row_blocks();
+    ASSERT_GE(one.solver.schedule().strips, 4);
+    ASSERT_EQ(a.blocks(), b.blocks());
+    EXPECT_EQ(a.rows_in_partial_blocks(), b.rows_in_partial_blocks());
+    int differing = 0;
+    for (int k = 0; k < a.blocks(); ++k)
+        differing += a.first_row(k) != b.first_row(k) || a.lanes(k) != b.lanes(k);
+    for (int s = 0; s <= one.solver.schedule().strips; ++s)
+        differing += a.strip_begin(s) != b.strip_begin(s);
+    for (std::size_t k = 0; k < one.solver.rows().size(); ++k)
+        differing += one.solver.rows()[k].impulse != three.solver.rows()[k].impulse;
+    for (std::size_t i = 0; i < one.g.size(); ++i)
+        differing += one.g.velocity[i] != three.g.velocity[i] || one.g.spin[i] != three.g.spin[i];
+    EXPECT_EQ(differing, 0);
 }
 
 TEST(RowBlocks, VectorSweepIsTheScalarSweepUpToRounding) {

@@ -125,8 +125,9 @@ public:
                      const StoppingCriterion& stop);
 
     void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
-    // build() makes the rows with one thread when there are fewer candidate
-    // pairs than this per thread: below, the fork costs more than it saves.
+    // build() makes the rows (and solve() the vector blocks) with one thread
+    // when there are fewer candidate pairs than this per thread: below, the
+    // fork costs more than it saves.
     // (Settable so that tests reach the threaded path on small packings.)
     void set_min_pairs_per_thread(int pairs) { min_pairs_per_thread_ = pairs < 1 ? 1 : pairs; }
     // The vector kernel (the default where the build has it) or the scalar
@@ -206,6 +207,7 @@ private:
     std::vector<RowChunk> chunks_;  // one per thread of build()
     int threads_ = 1;
     int min_pairs_per_thread_ = 2000;
+    int build_team_ = 1;  // threads the last build() used (also for the blocks)
     bool wait_passively_ = threads_wait_passively();  // how the barrier waits
 };
 

@@ -22,9 +22,24 @@ public:
                     const std::vector<double>& radius, double max_reach, double gap_cutoff,
                     std::vector<CandidatePair>& out);
 
+    // Threads for the pair collection (the cell binning stays on one):
+    // the list is the same for any count. Below `grains` per thread the
+    // collection runs on one thread (a parallel region costs more than
+    // the work).
+    void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+    void set_min_grains_per_thread(int grains) { min_grains_per_thread_ = grains < 1 ? 1 : grains; }
+
 private:
+    // The sorted, unique pairs whose i lies in [first, last).
+    void collect_pairs(const ShearedCell& cell, const std::vector<Vec3>& position,
+                       const std::vector<double>& radius, double gap_cutoff, int first,
+                       int last, std::vector<CandidatePair>& out) const;
+
     std::vector<int32_t> cell_start_, cell_grains_, grain_cell_;
+    std::vector<std::vector<CandidatePair>> chunk_pairs_;  // one per thread
     int n_[3] = {0, 0, 0};
+    int threads_ = 1;
+    int min_grains_per_thread_ = 256;
 };
 
 }  // namespace granular

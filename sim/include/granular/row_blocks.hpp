@@ -62,9 +62,11 @@ public:
     static bool available();
 
     // Blocks from the rows in sweep order and their strips; the per-row
-    // constants of the step are copied in, the impulses are not.
+    // constants of the step are copied in, the impulses are not. `threads`
+    // build strips (and then blocks) side by side: the blocks are the same
+    // for any count.
     void build(const std::vector<ContactRow>& rows, const std::vector<GrainLever>& lever,
-               const SweepSchedule& schedule);
+               const SweepSchedule& schedule, int threads = 1);
     void load_impulses(const std::vector<ContactRow>& rows);
     void store_impulses(std::vector<ContactRow>& rows) const;
     // Conjugate gradient: direction and last change to zero.
@@ -108,6 +110,7 @@ private:
     std::vector<int> block_lanes_;         // rows in each block (1..kBlockLanes)
     std::vector<int> block_first_row_;     // the block's first row in sweep order
     std::vector<int> strip_block_begin_;   // blocks of strip s: [begin[s], begin[s+1])
+    std::vector<std::vector<int>> strip_lanes_;  // build: rows per block, strip by strip
     int partial_rows_ = 0;
 };
 

@@ -81,7 +81,10 @@ public:
     const VerletList& pair_list() const { return verlet_; }
     // Gap below which the last step made a contact row (its margin).
     double last_gap_cutoff() const { return last_gap_cutoff_; }
-    void set_threads(int threads) { solver_.set_threads(threads); }
+    void set_threads(int threads) {
+        solver_.set_threads(threads);
+        verlet_.set_threads(threads);
+    }
     // For convergence studies: solve the next steps with another stopping
     // criterion than the config's (the state, dt and warm start are kept).
     void set_stopping_criterion(const StoppingCriterion& stop) { stopping_override_ = stop; }

@@ -34,6 +34,9 @@ public:
     void advance(const ShearedCell& cell_before, const Grains& grains, double dt,
                  double Ly_after);
 
+    // Threads for the neighbour search of a rebuild (same list for any count).
+    void set_threads(int threads) { search_.set_threads(threads); }
+
     // Forget the list (e.g. after positions were set from outside).
     void invalidate() { cutoff_ = -1.0; }
 
