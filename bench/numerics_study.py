@@ -262,8 +262,62 @@ def do_report(args):
               f"| {fmt(s['szz_syy'])} | {s['max_overlap']:.1e} | {s['mean_sweeps']:.1f} "
               f"| {s['wall_seconds']:.0f} {cmp}")
         rows.append((name, inertia, s))
+    print_ensembles(args.out)
     if args.plots:
         plot_time_step(args.out, pathlib.Path(args.plots))
+
+
+def seed_ensembles():
+    """(I, default runs, strict runs): one run per seed of the default and of
+    the strict numerics. The runs of one seed share only the seed of the
+    initial gas (the trajectories part within the first steps), so each run
+    is one realisation."""
+    return [(5e-4,
+             ["I0.0005_v060_cg_impulse0.001", "I0.0005_s12_cg_impulse0.001_dt0.05",
+              "I0.0005_s13_default", "I0.0005_s14_default"],
+             ["I0.0005_strict", "I0.0005_s12_strict", "I0.0005_s13_strict",
+              "I0.0005_s14_strict"]),
+            (5e-3, ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001"],
+             ["I0.005_strict", "I0.005_s12_strict"])]
+
+
+def ensemble(summaries, key):
+    """Mean over realisations, its error from their spread (std / sqrt n),
+    and the root-mean-square of the errors the runs quote (what the spread
+    would be if those errors were right)."""
+    values = [s[key]["mean"] for s in summaries]
+    n = len(values)
+    mean = sum(values) / n
+    spread = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1) / n) if n > 1 else math.nan
+    quoted = math.sqrt(sum(s[key]["err"] ** 2 for s in summaries) / n) / math.sqrt(n)
+    return mean, spread, quoted
+
+
+def print_ensembles(out):
+    print("\nOver seeds (error of a mean from the spread of the realisations; in "
+          "brackets the error the runs' own error bars imply; the differences are in "
+          "units of the larger of the two):\n")
+    print("| I | numerics | seeds | mu_eff | Phi | sigma_zz/sigma_yy |")
+    print("|---|---|---|---|---|---|")
+    keys = ("mu_eff", "phi", "szz_syy")
+    for inertia, defaults, stricts in seed_ensembles():
+        found = {}
+        for label, names in (("default", defaults), ("strict", stricts)):
+            summaries = [x for x in (load(out, n) for n in names) if x is not None]
+            if len(summaries) < 2:
+                continue
+            found[label] = [ensemble(summaries, k) for k in keys]
+            cells = " | ".join(f"{m:.4f} ± {e:.4f} ({q:.4f})" for m, e, q in found[label])
+            print(f"| {inertia:g} | {label} | {len(summaries)} | {cells} |")
+        if len(found) == 2:
+            d, r = found["default"], found["strict"]
+            # The larger of the two errors: two or three realisations can
+            # agree by chance far better than their spread.
+            def err(e):
+                return max(e[1], e[2]) if math.isfinite(e[1]) else e[2]
+            pulls = [(a[0] - b[0]) / math.hypot(err(a), err(b)) for a, b in zip(d[:2], r[:2])]
+            print(f"| {inertia:g} | default − strict | | {pulls[0]:+.1f} σ | {pulls[1]:+.1f} σ "
+                  f"| {d[2][0] - r[2][0]:+.4f} |")
 
 
 def time_step_series():
