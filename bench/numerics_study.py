@@ -174,6 +174,14 @@ def study():
     for s in (13, 14):
         runs += [(f"I0.0005_s{s}_strict", 5e-4, STRICT_NUMERICS + [f"grains.seed={s}"], None,
                   (3.0, 1.0))]
+    # ... over four seeds the default's mu_eff lies below the strict one:
+    # the conjugate gradient with a tighter impulse tolerance, seeds 13, 14.
+    for tol in (3e-4, 1e-4):
+        for s in (13, 14):
+            runs += [(f"I0.0005_s{s}_cg_impulse{tol:g}", 5e-4,
+                      cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={tol:g}",
+                            "numerics.max_sweeps=5000", f"grains.seed={s}"],
+                      f"I0.0005_s{s}_strict", (3.0, 1.0))]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
@@ -268,16 +276,22 @@ def do_report(args):
 
 
 def seed_ensembles():
-    """(I, default runs, strict runs): one run per seed of the default and of
-    the strict numerics. The runs of one seed share only the seed of the
-    initial gas (the trajectories part within the first steps), so each run
-    is one realisation."""
-    return [(5e-4,
+    """(I, numerics, its runs, the strict runs): one run per seed. The runs
+    of one seed share only the seed of the initial gas (the trajectories
+    part within the first steps), so each run is one realisation."""
+    strict_5e4 = ["I0.0005_strict", "I0.0005_s12_strict", "I0.0005_s13_strict",
+                  "I0.0005_s14_strict"]
+    return [(5e-4, "default (cg, impulse 1e-3)",
              ["I0.0005_v060_cg_impulse0.001", "I0.0005_s12_cg_impulse0.001_dt0.05",
-              "I0.0005_s13_default", "I0.0005_s14_default"],
-             ["I0.0005_strict", "I0.0005_s12_strict", "I0.0005_s13_strict",
-              "I0.0005_s14_strict"]),
-            (5e-3, ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001"],
+              "I0.0005_s13_default", "I0.0005_s14_default"], strict_5e4),
+            (5e-4, "cg, impulse 3e-4",
+             ["I0.0005_cg_impulse0.0003", "I0.0005_s13_cg_impulse0.0003",
+              "I0.0005_s14_cg_impulse0.0003"], strict_5e4),
+            (5e-4, "cg, impulse 1e-4",
+             ["I0.0005_cg_impulse0.0001", "I0.0005_s13_cg_impulse0.0001",
+              "I0.0005_s14_cg_impulse0.0001"], strict_5e4),
+            (5e-3, "default (cg, impulse 1e-3)",
+             ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001"],
              ["I0.005_strict", "I0.005_s12_strict"])]
 
 
@@ -300,23 +314,28 @@ def print_ensembles(out):
     print("| I | numerics | seeds | mu_eff | Phi | sigma_zz/sigma_yy |")
     print("|---|---|---|---|---|---|")
     keys = ("mu_eff", "phi", "szz_syy")
-    for inertia, defaults, stricts in seed_ensembles():
+    shown = set()
+    for inertia, numerics, candidates, stricts in seed_ensembles():
         found = {}
-        for label, names in (("default", defaults), ("strict", stricts)):
+        for label, names in ((numerics, candidates), ("strict", stricts)):
             summaries = [x for x in (load(out, n) for n in names) if x is not None]
             if len(summaries) < 2:
                 continue
             found[label] = [ensemble(summaries, k) for k in keys]
+            if (inertia, label) in shown:
+                continue
+            shown.add((inertia, label))
             cells = " | ".join(f"{m:.4f} ± {e:.4f} ({q:.4f})" for m, e, q in found[label])
             print(f"| {inertia:g} | {label} | {len(summaries)} | {cells} |")
         if len(found) == 2:
-            d, r = found["default"], found["strict"]
+            d, r = found[numerics], found["strict"]
+
             # The larger of the two errors: two or three realisations can
             # agree by chance far better than their spread.
             def err(e):
                 return max(e[1], e[2]) if math.isfinite(e[1]) else e[2]
             pulls = [(a[0] - b[0]) / math.hypot(err(a), err(b)) for a, b in zip(d[:2], r[:2])]
-            print(f"| {inertia:g} | default − strict | | {pulls[0]:+.1f} σ | {pulls[1]:+.1f} σ "
+            print(f"| {inertia:g} | {numerics} − strict | | {pulls[0]:+.1f} σ | {pulls[1]:+.1f} σ "
                   f"| {d[2][0] - r[2][0]:+.4f} |")
 
 

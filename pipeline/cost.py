@@ -11,39 +11,33 @@ grain-step of each run:
 - otherwise from DEFAULT_RATE_BY_INERTIA itself, interpolated in log-log and
   held constant beyond its ends.
 
-DEFAULT_RATE_BY_INERTIA was measured on this 2-core machine (2026-12-18, one
-simulator per core, simulator 0.3): wall seconds per estimated grain-step
-of the quick profile's 44 runs (impulse rule at 3e-3; 1.4e-6 at I = 1e-3
-rising to 6-9e-6 at 1e-2), the default stress rule at I = 5e-4 (9.8e-7,
-500 grains) and `make bench` at I = 5e-3 (4.6e-6, 1000 grains). The two
-stopping rules differ by less than the scatter between runs (a factor 1.5),
-so one table serves both. Above TABLE_GRAINS grains the rate grows like
-N**SIZE_EXPONENT: `make bench` at I = 5e-3 measured 4.6e-6 s at 1000 grains
-and 7.5e-6 s at 5000 (the rows no longer fit the cache), and
-ln(7.5/4.6)/ln 5 = 0.30. Until 2026-12-18 a single 6e-6 was used, which
-overestimated quasi-static runs up to six times.
+DEFAULT_RATE_BY_INERTIA is the simulator's default numerics (impulse rule at
+1e-3 with the conjugate gradient), simulator 0.6, on this 2-core machine
+with one simulation per core (2026-12-18, night; `bench/measured_rates.py`
+prints these rates from any folder of finished runs, BENCHMARKS.md):
 
-Simulator 0.4 moved these rates both ways (BENCHMARKS.md, 2026-12-18): the
-conjugate gradient halves the sweeps of any rule, so the quick profile's
-impulse rule at 3e-3 runs ~1.5 times faster than the table (its clean-clone
-`make figures` took 31 instead of 47 minutes under the same load), while the
-new default, the impulse rule at 1e-3, needs 64 sweeps per step at I = 5e-3
-against 50 for 0.3's stress rule, so `full` and `paper` runs at I >~ 2e-3
-may take up to ~1.5 times the estimate. Simulator 0.5's vector kernel
-(BENCHMARKS.md, `make bench` on the idle machine, 2026-12-18 13:27 UTC)
-measured 3.9e-6 s per grain-step at I = 5e-3 and 1000 grains with the
-default numerics, and 4.3e-6 s at 5000 grains: the table is now ~1.4 times
-high at 5e-3, and the blocks keep large packings almost as fast per row
-(size exponent ~0.05 instead of 0.30), so runs of 5000 grains are
-overestimated up to ~2 times. Simulator 0.6 (8-row blocks, no system call
-per barrier) measured, one simulation per core with one other on the second
-core (bench/numerics_study.py, N = 1000, whole runs including preparation):
-1.1e-6 s per grain-step at I = 5e-4, 3.0e-6 at 5e-3 and 2.5e-6 at 5e-2;
-`make bench` on the idle machine, 2.1e-6 at 5e-3. So the table is about right
-at 5e-4, where the per-step work outside the sweeps (rows, schedule, layer
-profiles) is half of a step, and ~2-3 times high at I >= 5e-3. The table and
-exponent are kept until they are re-measured across I; finished runs of a
-profile replace them.
+- measured at I = 5e-4, 5e-3 and 5e-2: whole runs of 1000 grains of
+  `bench/numerics_study.py`, medians 1.0e-6 (four runs, 0.76-1.13e-6),
+  3.1e-6 (two) and 2.5e-6 s per grain-step;
+- in between and beyond, the shape of the quick profile's 47 runs (clean
+  clone, impulse rule at 3e-3: 6.8e-7 at 5e-4, 8.4e-7 at 1e-3, 1.05e-6 at
+  2e-3, ~1.6e-6 at 5e-3-8e-3, ~2e-6 at 1.6e-2-3.2e-2, 1.2e-6 at 0.13, 6.8e-7
+  at 0.32) times 1.7, the ratio of the two rules where both were measured
+  (1.5, 1.9 and 1.7 at the three I above).
+
+The impulse rule's cost falls with its tolerance: a run at tolerance t is
+estimated at (t / 1e-3)**-TOLERANCE_EXPONENT times the table (0.58 for the
+quick profile's 3e-3, where 0.52-0.68 was measured; a tenfold tighter
+tolerance costs 2.4-7 times more, not 3.2, so such runs are underestimated
+until one of them has finished). The stress rule is costed as the table.
+Above TABLE_GRAINS grains the rate grows like N**SIZE_EXPONENT: `make bench`
+with 0.6 (one thread, I = 5e-3) measured 8.2 s per unit strain at 1000 grains
+and 49.7 s at 5000, 1.21 times more per grain-step, ln(1.21)/ln 5 = 0.12.
+
+Earlier tables: simulator 0.3 (quick profile's runs, `make bench`; size
+exponent 0.30) until 2026-12-18 night, which was ~2-3 times high at
+I >= 5e-3 for 0.6; a single 6e-6 until 2026-12-18, which overestimated
+quasi-static runs up to six times.
 
 A Slurm time request is the estimate with a safety margin, rounded up to a
 few fixed lengths (so that runs of similar length share one job array) and
@@ -56,11 +50,15 @@ import math
 
 from . import simconfig
 
-# (I, seconds per grain-step), see above.
-DEFAULT_RATE_BY_INERTIA = ((5e-4, 1.0e-6), (1e-3, 1.5e-6), (2e-3, 3.5e-6), (5e-3, 5.5e-6),
-                           (1e-2, 7e-6), (1e-1, 7e-6))
+# (I, seconds per grain-step) of the default numerics, see above: measured
+# at 5e-4, 5e-3, 5e-2; the others from the quick profile's shape x 1.7.
+DEFAULT_RATE_BY_INERTIA = ((5e-4, 1.0e-6), (1e-3, 1.4e-6), (2e-3, 1.8e-6), (5e-3, 3.1e-6),
+                           (1e-2, 3.1e-6), (3e-2, 3.4e-6), (5e-2, 2.5e-6), (1.3e-1, 2.0e-6),
+                           (3.2e-1, 1.2e-6))
 TABLE_GRAINS = 1000
-SIZE_EXPONENT = 0.30
+SIZE_EXPONENT = 0.12
+TABLE_IMPULSE_TOLERANCE = 1e-3     # the simulator's default, which the table was measured with
+TOLERANCE_EXPONENT = 0.5
 TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
@@ -91,8 +89,18 @@ def _table_rate(inertia):
     return table[-1][1]
 
 
+def numerics_factor(config):
+    """Cost of a run's stopping rule relative to the table's (see above)."""
+    numerics = config.get("numerics", {})
+    if numerics.get("stopping_rule", "impulse") != "impulse":
+        return 1.0
+    tolerance = numerics.get("tolerance", TABLE_IMPULSE_TOLERANCE)
+    return (tolerance / TABLE_IMPULSE_TOLERANCE) ** -TOLERANCE_EXPONENT
+
+
 def _default_for(run):
-    return default_rate(simconfig.imposed_inertia(run.config), run.config["grains"]["count"])
+    return (default_rate(simconfig.imposed_inertia(run.config), run.config["grains"]["count"])
+            * numerics_factor(run.config))
 
 
 class RateModel:

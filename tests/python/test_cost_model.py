@@ -44,6 +44,17 @@ def test_large_packings_cost_more_per_grain_step():
     assert model(fake_run("systems", 5e-3, 200)) == small
 
 
+def test_a_looser_impulse_tolerance_is_estimated_cheaper():
+    model = cost.RateModel()
+    default = fake_run("critical", 5e-3)
+    loose = fake_run("critical", 5e-3)
+    loose.config["numerics"] = {"stopping_rule": "impulse", "tolerance": 3e-3}
+    stress = fake_run("critical", 5e-3)
+    stress.config["numerics"] = {"stopping_rule": "stress"}
+    assert model(loose) == pytest.approx(model(default) * 3 ** -cost.TOLERANCE_EXPONENT)
+    assert model(loose) < model(default) == model(stress)
+
+
 def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):
     measured = fake_run("critical", 1e-3)
     from pipeline import simconfig
