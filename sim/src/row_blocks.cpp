@@ -349,6 +349,20 @@ static_assert(kBlockLanes % L::kWidth == 0, "a block is a whole number of vector
 
 }  // namespace
 
+// How many blocks ahead of the one being solved the grains are prefetched:
+// a few hundred nanoseconds of work, longer than a cache line takes to come
+// from the other core (2 and 4 measured the same, BENCHMARKS.md).
+constexpr int kPrefetchBlocks = 4;
+
+inline void prefetch_grains(const RowBlocks::Block& b, const Vec3* v, const Vec3* w) {
+    for (int l = 0; l < kBlockLanes; ++l) {
+        __builtin_prefetch(v + b.i[l], 1, 3);
+        __builtin_prefetch(v + b.j[l], 1, 3);
+        __builtin_prefetch(w + b.i[l], 1, 3);
+        __builtin_prefetch(w + b.j[l], 1, 3);
+    }
+}
+
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInputs& in,
                                   Grains& grains) {
@@ -366,6 +380,13 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
     for (int k = first; k != stop; k += step) {
         Block& b = blocks_[k];
         BlockDirection* const d = kConjugate ? &directions_[k] : nullptr;
+        // The grains of the block kPrefetchBlocks ahead, asked for with the
+        // intent to write: with two threads, a grain near the boundary of
+        // the other thread's strips sits in the other core's cache, and the
+        // request then overlaps the work on this block and the next
+        // (BENCHMARKS.md, 0.6 section; it does not change a bit).
+        const int ahead = k + kPrefetchBlocks * step;
+        if (step > 0 ? ahead < stop : ahead > stop) prefetch_grains(blocks_[ahead], v, w);
         // A block is one register wide (AVX-512) or two (AVX2). Its rows
         // touch distinct grains, so the parts may go in either order; they
         // go in lane order in both sweep directions.
