@@ -182,6 +182,12 @@ def study():
                       cg + ['numerics.stopping_rule="impulse"', f"numerics.tolerance={tol:g}",
                             "numerics.max_sweeps=5000", f"grains.seed={s}"],
                       f"I0.0005_s{s}_strict", (3.0, 1.0))]
+    # ... and the default at the strict reference's dt (seeds 11 and 12 ran
+    # above with 0.4/0.5 binaries).
+    for s in (13, 14):
+        runs += [(f"I0.0005_s{s}_cg_impulse0.001_dt0.025", 5e-4,
+                  imp + ["numerics.dt_scale=0.025", f"grains.seed={s}"],
+                  f"I0.0005_s{s}_strict", (3.0, 1.0))]
     runs += [("I0.05_strict", 5e-2, STRICT_NUMERICS, None)]
     runs += [candidate(5e-2, "pen1e-3", pen), ("I0.05_new", 5e-2, [], "I0.05_strict"),
              candidate(5e-2, "cg", cg)]
@@ -290,6 +296,10 @@ def seed_ensembles():
             (5e-4, "cg, impulse 1e-4",
              ["I0.0005_cg_impulse0.0001", "I0.0005_s13_cg_impulse0.0001",
               "I0.0005_s14_cg_impulse0.0001"], strict_5e4),
+            (5e-4, "default at dt 0.025 t0",
+             ["I0.0005_cg_impulse0.001_dt0.025", "I0.0005_s12_cg_impulse0.001_dt0.025",
+              "I0.0005_s13_cg_impulse0.001_dt0.025", "I0.0005_s14_cg_impulse0.001_dt0.025"],
+             strict_5e4),
             (5e-3, "default (cg, impulse 1e-3)",
              ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001"],
              ["I0.005_strict", "I0.005_s12_strict"])]
