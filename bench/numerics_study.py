@@ -317,6 +317,13 @@ def ensemble(summaries, key):
     return mean, spread, quoted
 
 
+def larger_error(entry):
+    """The larger of an ensemble's spread error and quoted error: two or
+    three realisations can agree by chance far better than they spread."""
+    _, spread, quoted = entry
+    return max(spread, quoted) if math.isfinite(spread) else quoted
+
+
 def print_ensembles(out):
     print("\nOver seeds (error of a mean from the spread of the realisations; in "
           "brackets the error the runs' own error bars imply; the differences are in "
@@ -339,12 +346,8 @@ def print_ensembles(out):
             print(f"| {inertia:g} | {label} | {len(summaries)} | {cells} |")
         if len(found) == 2:
             d, r = found[numerics], found["strict"]
-
-            # The larger of the two errors: two or three realisations can
-            # agree by chance far better than their spread.
-            def err(e):
-                return max(e[1], e[2]) if math.isfinite(e[1]) else e[2]
-            pulls = [(a[0] - b[0]) / math.hypot(err(a), err(b)) for a, b in zip(d[:2], r[:2])]
+            pulls = [(a[0] - b[0]) / math.hypot(larger_error(a), larger_error(b))
+                     for a, b in zip(d[:2], r[:2])]
             print(f"| {inertia:g} | {numerics} − strict | | {pulls[0]:+.1f} σ | {pulls[1]:+.1f} σ "
                   f"| {d[2][0] - r[2][0]:+.4f} |")
 

@@ -61,11 +61,11 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
     // their i in it, so the chunks' sorted lists, put one after the other in
     // thread order, are the sorted list of one pass (bit for bit).
     const int team = threads_ > 1 && n_grains >= min_grains_per_thread_ * threads_ ? threads_ : 1;
-    chunk_pairs_.resize(team);
     if (team == 1) {
         collect_pairs(cell, position, radius, gap_cutoff, 0, n_grains, out);
         return;
     }
+    chunk_pairs_.resize(team);
     std::vector<std::size_t> offset(team + 1, 0);
 #pragma omp parallel num_threads(team)
     {

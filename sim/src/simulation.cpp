@@ -76,8 +76,7 @@ Simulation::Simulation(const Config& config, Grains grains, ShearedCell cell)
     shear_rate_ = config_.shear_rate();
     solid_volume_ = grains_.solid_volume();
     barostat_.mass = config_.numerics.barostat_mass * std::max(grains_.total_mass(), 1e-300);
-    solver_.set_threads(config_.numerics.threads);
-    verlet_.set_threads(config_.numerics.threads);
+    set_threads(config_.numerics.threads);
     barostat_.target_pressure = config_.drive.pressure;
     if (config_.numerics.preparation_time <= 0.0) phase_ = Phase::Shear;
     next_sample_strain_ = config_.output.sample_strain;
