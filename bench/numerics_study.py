@@ -33,11 +33,15 @@ strain = {strain}
 transient = {transient}
 """
 
+# Since 0.7 the impulse tolerance shrinks with the strain per step by
+# default; every variant below that names a tolerance means it fixed.
+FIXED = "numerics.tolerance_strain_step=0"
 # The numerics of simulator 0.2, as overrides of the current binary's keys.
-OLD_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3",
+OLD_NUMERICS = [FIXED, 'numerics.stopping_rule="impulse"', "numerics.tolerance=1e-3",
+                "numerics.max_sweeps=500",
                 "numerics.dt_scale=0.05", "numerics.skin=0", 'numerics.acceleration="none"']
 # The strict reference the engine issue asks for: old rule at 1e-4, dt 0.025 t0.
-STRICT_NUMERICS = ['numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4",
+STRICT_NUMERICS = [FIXED, 'numerics.stopping_rule="impulse"', "numerics.tolerance=1e-4",
                    "numerics.max_sweeps=5000", "numerics.dt_scale=0.025", "numerics.skin=0",
                    'numerics.acceleration="none"']
 
@@ -56,7 +60,7 @@ def study():
     costly ones last."""
     def dt_run(inertia, dt):
         tag = f"I{inertia:g}"
-        return (f"{tag}_dt{dt:g}", inertia, [f"numerics.dt_scale={dt:g}"], f"{tag}_strict")
+        return (f"{tag}_dt{dt:g}", inertia, [FIXED, f"numerics.dt_scale={dt:g}"], f"{tag}_strict")
 
     def candidate(inertia, name, overrides):
         tag = f"I{inertia:g}"
@@ -64,7 +68,7 @@ def study():
 
     def pair(inertia):
         tag = f"I{inertia:g}"
-        return [(f"{tag}_new", inertia, [], f"{tag}_old"),
+        return [(f"{tag}_new", inertia, [FIXED], f"{tag}_old"),
                 (f"{tag}_old", inertia, OLD_NUMERICS, None)]
 
     # dt_scale 0.2 and 0.4 at I = 5e-3 are left out: at 0.2 the stopping
@@ -83,7 +87,8 @@ def study():
              candidate(5e-3, "tight_dt0.025", tight + ["numerics.dt_scale=0.025"])]
     # The non-smooth conjugate gradient over the same sweeps (2026-12-18):
     # with the default rule, and with the stress tolerance at 1e-4.
-    cg = ['numerics.acceleration="conjugate_gradient"']
+    # The 0.4-0.6 defaults: the conjugate gradient with a fixed tolerance.
+    cg = ['numerics.acceleration="conjugate_gradient"', FIXED]
     runs += [candidate(5e-3, "cg", cg),
              candidate(5e-3, "cg_stress1e-4", cg + ["numerics.stress_tolerance=1e-4"])]
     # ... and with a tighter overlap bound (after the slack for contacts at
@@ -196,6 +201,11 @@ def study():
     runs += [("I0.0005_old", 5e-4, OLD_NUMERICS, "I0.0005_strict")]
     runs += [("I0.05_old", 5e-2, OLD_NUMERICS, "I0.05_strict")]
     runs += [dt_run(5e-3, 0.1), dt_run(5e-3, 0.025), dt_run(5e-4, 0.1), dt_run(5e-4, 0.025)]
+    # Simulator 0.7: the tolerance follows the strain per step (1e-4 at
+    # 5e-4, as the cg 1e-4 runs of seeds 11, 13 and 14 above, which had the
+    # same cap of 5000 sweeps): the default itself, with the seed those lack.
+    runs += [("I0.0005_s12_v070_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_strict",
+              (3.0, 1.0))]
     return runs
 
 

@@ -39,8 +39,10 @@ std::string base_config(int n) {
 }
 
 // The numerics of simulator 0.2, as overrides of this binary's keys.
+// (0.2 had a fixed tolerance and a cap of 500 sweeps.)
 const std::vector<std::string> kOldNumerics = {
-    "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3", "numerics.dt_scale=0.05",
+    "numerics.stopping_rule=\"impulse\"", "numerics.tolerance=1e-3",
+    "numerics.tolerance_strain_step=0", "numerics.max_sweeps=500", "numerics.dt_scale=0.05",
     "numerics.skin=0", "numerics.acceleration=\"none\""};
 // Simulator 0.3: the stress rule (overlap bound 5e-4 d) with plain sweeps.
 const std::vector<std::string> kNumerics03 = {"numerics.stopping_rule=\"stress\"",
@@ -93,7 +95,19 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
 int main(int argc, char** argv) {
     granular::reexec_with_spinning_threads(argv);  // the 2-thread variants
     std::vector<int> sizes;
-    for (int a = 1; a < argc; ++a) sizes.push_back(std::atoi(argv[a]));
+    for (int a = 1; a < argc; ++a) {
+        char* end = nullptr;
+        const long n = std::strtol(argv[a], &end, 10);
+        if (end == argv[a] || *end != '\0' || n < 2 || n > 1000000) {
+            std::fprintf(stderr,
+                         "usage: granular-bench [GRAINS ...]  (default: 1000 5000; env "
+                         "GRANULAR_BENCH_STEPS, GRANULAR_BENCH_CANDIDATE)\n"
+                         "granular-bench: '%s' is not a grain count in [2, 1000000]\n",
+                         argv[a]);
+            return 2;
+        }
+        sizes.push_back(static_cast<int>(n));
+    }
     if (sizes.empty()) sizes = {1000, 5000};
     const char* steps_env = std::getenv("GRANULAR_BENCH_STEPS");
     const int steps = steps_env ? std::atoi(steps_env) : 100;

@@ -11,8 +11,8 @@ grain-step of each run:
 - otherwise from DEFAULT_RATE_BY_INERTIA itself, interpolated in log-log and
   held constant beyond its ends.
 
-DEFAULT_RATE_BY_INERTIA is the simulator's default numerics (impulse rule at
-1e-3 with the conjugate gradient), simulator 0.6, on this 2-core machine
+DEFAULT_RATE_BY_INERTIA is the impulse rule at a fixed 1e-3 with the
+conjugate gradient (the default numerics of simulator 0.6), simulator 0.6, on this 2-core machine
 with one simulation per core (2026-12-18, night; `bench/measured_rates.py`
 prints these rates from any folder of finished runs, BENCHMARKS.md):
 
@@ -25,11 +25,15 @@ prints these rates from any folder of finished runs, BENCHMARKS.md):
   at 0.32) times 1.7, the ratio of the two rules where both were measured
   (1.5, 1.9 and 1.7 at the three I above).
 
-The impulse rule's cost falls with its tolerance: a run at tolerance t is
-estimated at (t / 1e-3)**-TOLERANCE_EXPONENT times the table (0.58 for the
-quick profile's 3e-3, where 0.52-0.68 was measured; a tenfold tighter
-tolerance costs 2.4-7 times more, not 3.2, so such runs are underestimated
-until one of them has finished). The stress rule is costed as the table.
+The impulse rule's cost falls with its tolerance: a step at tolerance t is
+estimated at (t / 1e-3)**-LOOSER_TOLERANCE_EXPONENT times the table above
+1e-3 (0.58 for the quick profile's 3e-3, where 0.52-0.68 was measured) and
+at (t / 1e-3)**-TIGHTER_TOLERANCE_EXPONENT below it (I = 5e-4, N = 1000,
+seeds 13 and 14: 1e-4 cost 8.1 times the wall time of 1e-3, 0.91; 3e-4 cost
+2.3 times, 0.69). Since simulator 0.7 the shear steps' tolerance follows
+the strain per step (simconfig.shear_tolerance), 1e-4 at I = 5e-4; the
+preparation steps keep numerics.tolerance. The stress rule is costed as the
+table.
 Above TABLE_GRAINS grains the rate grows like N**SIZE_EXPONENT: `make bench`
 with 0.6 (one thread, I = 5e-3) measured 8.2 s per unit strain at 1000 grains
 and 49.7 s at 5000, 1.21 times more per grain-step, ln(1.21)/ln 5 = 0.12.
@@ -58,7 +62,8 @@ DEFAULT_RATE_BY_INERTIA = ((5e-4, 1.0e-6), (1e-3, 1.4e-6), (2e-3, 1.8e-6), (5e-3
 TABLE_GRAINS = 1000
 SIZE_EXPONENT = 0.12
 TABLE_IMPULSE_TOLERANCE = 1e-3     # the simulator's default, which the table was measured with
-TOLERANCE_EXPONENT = 0.5
+LOOSER_TOLERANCE_EXPONENT = 0.5
+TIGHTER_TOLERANCE_EXPONENT = 0.9
 TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
@@ -89,13 +94,24 @@ def _table_rate(inertia):
     return table[-1][1]
 
 
+def tolerance_factor(tolerance):
+    """Cost of a step at impulse tolerance `tolerance` relative to the table's."""
+    ratio = tolerance / TABLE_IMPULSE_TOLERANCE
+    exponent = LOOSER_TOLERANCE_EXPONENT if ratio >= 1.0 else TIGHTER_TOLERANCE_EXPONENT
+    return ratio ** -exponent
+
+
 def numerics_factor(config):
-    """Cost of a run's stopping rule relative to the table's (see above)."""
+    """Cost of a run's stopping rule relative to the table's (see above): the
+    preparation steps at numerics.tolerance, the shear steps at the shear
+    tolerance, weighted by their estimated counts."""
     numerics = config.get("numerics", {})
     if numerics.get("stopping_rule", "impulse") != "impulse":
         return 1.0
-    tolerance = numerics.get("tolerance", TABLE_IMPULSE_TOLERANCE)
-    return (tolerance / TABLE_IMPULSE_TOLERANCE) ** -TOLERANCE_EXPONENT
+    preparation, shear = simconfig.estimated_step_counts(config)
+    prepare = tolerance_factor(numerics.get("tolerance", TABLE_IMPULSE_TOLERANCE))
+    sheared = tolerance_factor(simconfig.shear_tolerance(config))
+    return (preparation * prepare + shear * sheared) / (preparation + shear)
 
 
 def _default_for(run):

@@ -43,6 +43,7 @@ KEY_TYPES = {
         "stress_tolerance": FLOAT,
         "penetration_tolerance": FLOAT,
         "tolerance": FLOAT,
+        "tolerance_strain_step": FLOAT,
         "max_sweeps": INT,
         "acceleration": STRING,
         "skin": FLOAT,
@@ -65,6 +66,9 @@ KEY_TYPES = {
 DEFAULT_DT_SCALE = 0.05
 DEFAULT_PREPARATION_TIME = 100.0
 MAX_STRAIN_PER_STEP = 1e-3   # the simulator's kAutoStrainPerStep (sim/include/granular/config_bounds.hpp)
+# numerics.tolerance and numerics.tolerance_strain_step (sim/include/granular/config.hpp)
+DEFAULT_TOLERANCE = 1e-3
+DEFAULT_TOLERANCE_STRAIN_STEP = 2.5e-4
 
 
 class SimConfigError(ValueError):
@@ -133,12 +137,32 @@ def estimated_step_counts(config):
     MAX_STRAIN_PER_STEP); preparation lasts preparation_time·t0.
     """
     numerics = config.get("numerics", {})
-    dt_scale = numerics.get("dt_scale", DEFAULT_DT_SCALE)
     preparation = numerics.get("preparation_time", DEFAULT_PREPARATION_TIME)
+    return preparation / _dt_scale(config), config["drive"]["strain"] / strain_per_step(config)
+
+
+def _dt_scale(config):
+    numerics = config.get("numerics", {})
     if "dt" in numerics:
-        dt_scale = numerics["dt"] / _time_unit(config)
-    strain_per_step = min(imposed_inertia(config) * dt_scale, MAX_STRAIN_PER_STEP)
-    return preparation / dt_scale, config["drive"]["strain"] / strain_per_step
+        return numerics["dt"] / _time_unit(config)
+    return numerics.get("dt_scale", DEFAULT_DT_SCALE)
+
+
+def strain_per_step(config):
+    """γ̇·dt of a shear step: I·dt_scale, at most MAX_STRAIN_PER_STEP."""
+    return min(imposed_inertia(config) * _dt_scale(config), MAX_STRAIN_PER_STEP)
+
+
+def shear_tolerance(config):
+    """The impulse tolerance of a shear step, as the simulator's
+    Config::shear_tolerance: numerics.tolerance, shrunk in proportion to the
+    strain per step below numerics.tolerance_strain_step (0: fixed)."""
+    numerics = config.get("numerics", {})
+    tolerance = numerics.get("tolerance", DEFAULT_TOLERANCE)
+    reference = numerics.get("tolerance_strain_step", DEFAULT_TOLERANCE_STRAIN_STEP)
+    if reference <= 0:
+        return tolerance
+    return tolerance * min(1.0, strain_per_step(config) / reference)
 
 
 def _time_unit(config):

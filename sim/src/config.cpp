@@ -25,8 +25,8 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"drive", {"pressure", "inertia", "shear_rate", "strain", "transient"}},
         {"numerics",
          {"dt", "dt_scale", "stopping_rule", "stress_tolerance", "penetration_tolerance",
-          "tolerance", "max_sweeps", "acceleration", "skin", "barostat_mass", "overlap_correction",
-          "preparation_time", "threads"}},
+          "tolerance", "tolerance_strain_step", "max_sweeps", "acceleration", "skin",
+          "barostat_mass", "overlap_correction", "preparation_time", "threads"}},
         {"output", {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"}},
     };
     return keys;
@@ -167,6 +167,12 @@ double Config::time_step() const {
     // Resolve rearrangements (time scale t0) and keep the strain per step small.
     const double dt = numerics.dt_scale * time_unit();
     return std::min(dt, bounds::kAutoStrainPerStep / shear_rate());
+}
+
+double Config::shear_tolerance() const {
+    const double reference = numerics.tolerance_strain_step;
+    if (reference <= 0.0) return numerics.tolerance;
+    return numerics.tolerance * std::min(1.0, shear_rate() * time_step() / reference);
 }
 
 Config::StepEstimate Config::estimated_steps() const {
@@ -313,6 +319,13 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
     c.numerics.tolerance = r.number("numerics", "tolerance").value_or(c.numerics.tolerance);
     require(c.numerics.tolerance > 0.0 && c.numerics.tolerance < 1.0, r,
             "numerics.tolerance must be in (0, 1)");
+    c.numerics.tolerance_strain_step = r.number("numerics", "tolerance_strain_step")
+                                           .value_or(c.numerics.tolerance_strain_step);
+    require(c.numerics.tolerance_strain_step >= 0.0 &&
+                c.numerics.tolerance_strain_step <= b::kMaxStrainPerStep,
+            r,
+            "numerics.tolerance_strain_step must be in [0, " + num(b::kMaxStrainPerStep) +
+                "] (a strain per step; 0: a fixed tolerance)");
     const auto sweeps = r.integer("numerics", "max_sweeps").value_or(c.numerics.max_sweeps);
     require(sweeps >= 1 && sweeps <= b::kMaxSweeps, r,
             "numerics.max_sweeps must be in [1, " + num(b::kMaxSweeps) + "]");
@@ -417,7 +430,10 @@ std::string resolved_toml(const Config& c, bool with_writer_keys) {
       << "\nstopping_rule = \"" << c.numerics.stopping_rule << "\""
       << "\nstress_tolerance = " << c.numerics.stress_tolerance
       << "\npenetration_tolerance = " << c.numerics.penetration_tolerance
-      << "\ntolerance = " << c.numerics.tolerance << "\nmax_sweeps = " << c.numerics.max_sweeps
+      << "\ntolerance = " << c.numerics.tolerance
+      << "\ntolerance_strain_step = " << c.numerics.tolerance_strain_step
+      << "\n# derived: impulse tolerance while shearing = " << c.shear_tolerance()
+      << "\nmax_sweeps = " << c.numerics.max_sweeps
       << "\nacceleration = \"" << c.numerics.acceleration << "\""
       << "\nskin = " << c.numerics.skin
       << "\nbarostat_mass = " << c.numerics.barostat_mass

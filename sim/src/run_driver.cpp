@@ -19,7 +19,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 // 02: the frame writer's state follows the simulation's.
-constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '2'};
+constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '3'};
 
 std::string utc_now() {
     std::time_t t = std::time(nullptr);

@@ -192,6 +192,7 @@ std::string summary_json(const Simulation& sim, const RunInfo& info) {
     j["final_box"] = {sim.cell().Lx, sim.cell().Ly, sim.cell().Lz};
     j["shear_offset"] = sim.cell().shear_offset;
     j["max_overlap"] = sim.max_overlap_seen() / d;
+    j["unconverged_steps"] = sim.unconverged_steps();
     j["mean_sweeps"] = sim.steps() > 0 ? sim.total_sweeps() / static_cast<double>(sim.steps()) : 0.0;
     j["steps"] = sim.steps();
     j["dt"] = sim.dt();

@@ -134,7 +134,7 @@ StoppingCriterion Simulation::stopping_criterion() const {
     stop.rule = n.stopping_rule == "impulse" ? StoppingRule::Impulse : StoppingRule::Stress;
     stop.stress_tolerance = n.stress_tolerance;
     stop.penetration_tolerance = n.penetration_tolerance * config_.mean_diameter();
-    stop.impulse_tolerance = n.tolerance;
+    stop.impulse_tolerance = phase_ == Phase::Preparation ? n.tolerance : config_.shear_tolerance();
     stop.max_sweeps = n.max_sweeps;
     stop.conjugate_gradient = n.acceleration == "conjugate_gradient";
     return stop;
@@ -229,6 +229,7 @@ StepReport Simulation::step(const StepControl& control) {
     ++steps_;
     time_ += dt_;
     total_sweeps_ += stats.sweeps;
+    if (!stats.converged) ++unconverged_steps_;
     max_overlap_seen_ = std::max(max_overlap_seen_, report.max_overlap);
     return report;
 }
@@ -339,6 +340,7 @@ void Simulation::save(std::ostream& o) const {
     put(o, strain_);
     put(o, max_overlap_seen_);
     put(o, total_sweeps_);
+    put(o, unconverged_steps_);
     put(o, next_sample_strain_);
     put(o, contact_updates);
     put(o, search_seconds);
@@ -380,6 +382,7 @@ void Simulation::load(std::istream& in) {
     get(in, strain_);
     get(in, max_overlap_seen_);
     get(in, total_sweeps_);
+    get(in, unconverged_steps_);
     get(in, next_sample_strain_);
     get(in, contact_updates);
     get(in, search_seconds);

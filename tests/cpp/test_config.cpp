@@ -33,6 +33,29 @@ TEST(Config, ValidConfigResolvesDefaultsAndDerivedValues) {
     EXPECT_EQ(c.output.layers, 40);
 }
 
+TEST(Config, ShearToleranceFollowsTheStrainPerStep) {
+    // At I = 5e-3 and dt = 0.05 t0 the strain per step is the reference
+    // 2.5e-4: numerics.tolerance itself.
+    EXPECT_EQ(parse_config(kValid, "run.toml").shear_tolerance(), 1e-3);
+    // Ten times slower: ten times tighter.
+    EXPECT_NEAR(parse_config(kValid, "run.toml", {"drive.inertia=5e-4"}).shear_tolerance(), 1e-4,
+                1e-15);
+    // Half the time step: half the strain per step.
+    EXPECT_NEAR(parse_config(kValid, "run.toml", {"numerics.dt_scale=0.025"}).shear_tolerance(),
+                5e-4, 1e-15);
+    // Faster than the reference: never looser than numerics.tolerance.
+    EXPECT_EQ(parse_config(kValid, "run.toml", {"drive.inertia=5e-2"}).shear_tolerance(), 1e-3);
+    // 0: the fixed tolerance of simulators <= 0.6.
+    EXPECT_EQ(parse_config(kValid, "run.toml",
+                           {"drive.inertia=5e-4", "numerics.tolerance_strain_step=0",
+                            "numerics.tolerance=3e-3"})
+                  .shear_tolerance(),
+              3e-3);
+    EXPECT_NE(error_of(kValid, {"numerics.tolerance_strain_step=-1e-4"})
+                  .find("numerics.tolerance_strain_step must be in [0, 0.01]"),
+              std::string::npos);
+}
+
 TEST(Config, ResolvedTomlParsesBackToTheSameConfig) {
     const Config c = parse_config(kValid, "run.toml");
     const Config again = parse_config(granular::resolved_toml(c), "config.toml");

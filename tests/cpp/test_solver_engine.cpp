@@ -273,6 +273,20 @@ TEST(StoppingRule, EachRuleStopsAtTheFirstSweepThatMeetsIt) {
     }
 }
 
+TEST(StoppingRule, PreparationKeepsTheToleranceAndShearTightensIt) {
+    // At I = 5e-4 a shear step moves the contacts a tenth of what one at the
+    // reference strain per step does: its impulse tolerance is a tenth too.
+    const Config cfg = parse_config(packing_text(0.3), "test",
+                                    {"drive.inertia=5e-4", "numerics.preparation_time=2"});
+    Simulation sim(cfg);
+    ASSERT_EQ(sim.phase(), Simulation::Phase::Preparation);
+    EXPECT_EQ(sim.stopping_criterion().impulse_tolerance, cfg.numerics.tolerance);
+    while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+    sim.advance();
+    EXPECT_NEAR(sim.stopping_criterion().impulse_tolerance, cfg.numerics.tolerance / 10.0, 1e-15);
+    EXPECT_EQ(sim.stopping_criterion().impulse_tolerance, cfg.shear_tolerance());
+}
+
 namespace {
 
 // Every pair whose gap is below `cutoff`, by brute force over all pairs.

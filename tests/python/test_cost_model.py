@@ -8,9 +8,15 @@ import pytest
 from pipeline import cost
 
 
-def fake_run(set_name, inertia, grains=500, strain=4.0):
+FIXED = {"tolerance_strain_step": 0.0}  # the table's own numerics at any I
+
+
+def fake_run(set_name, inertia, grains=500, strain=4.0, numerics=FIXED):
+    """A run at the table's numerics unless `numerics` says otherwise ({}:
+    the simulator's defaults)."""
     config = {"grains": {"count": grains, "radius_min": 1.0, "radius_max": 1.0},
-              "drive": {"inertia": inertia, "strain": strain, "pressure": 1.0}}
+              "drive": {"inertia": inertia, "strain": strain, "pressure": 1.0},
+              "numerics": dict(numerics)}
     return types.SimpleNamespace(set_name=set_name, config=config)
 
 
@@ -48,11 +54,28 @@ def test_a_looser_impulse_tolerance_is_estimated_cheaper():
     model = cost.RateModel()
     default = fake_run("critical", 5e-3)
     loose = fake_run("critical", 5e-3)
-    loose.config["numerics"] = {"stopping_rule": "impulse", "tolerance": 3e-3}
+    loose.config["numerics"] = {"stopping_rule": "impulse", "tolerance": 3e-3, **FIXED}
     stress = fake_run("critical", 5e-3)
-    stress.config["numerics"] = {"stopping_rule": "stress"}
-    assert model(loose) == pytest.approx(model(default) * 3 ** -cost.TOLERANCE_EXPONENT)
+    stress.config["numerics"] = {"stopping_rule": "stress", **FIXED}
+    assert model(loose) == pytest.approx(model(default) * 3 ** -cost.LOOSER_TOLERANCE_EXPONENT)
     assert model(loose) < model(default) == model(stress)
+
+
+def test_the_strain_step_tolerance_makes_slow_shear_costlier():
+    """At I = 5e-4 the shear steps run at a tolerance of 1e-4 (simconfig
+    follows the simulator's rule): 10**0.9 times the table's cost per shear
+    step, the preparation at the table's."""
+    from pipeline import simconfig
+    slow = fake_run("critical", 5e-4, numerics={"preparation_time": 0.0})
+    assert simconfig.shear_tolerance(slow.config) == pytest.approx(1e-4)
+    assert simconfig.shear_tolerance(fake_run("c", 5e-3, numerics={}).config) == 1e-3
+    assert simconfig.shear_tolerance(fake_run("c", 5e-2, numerics={}).config) == 1e-3
+    assert simconfig.shear_tolerance(fake_run("c", 5e-4).config) == 1e-3  # fixed
+    fixed = fake_run("critical", 5e-4, numerics={"preparation_time": 0.0, **FIXED})
+    model = cost.RateModel()
+    assert model(slow) == pytest.approx(model(fixed) * 10 ** cost.TIGHTER_TOLERANCE_EXPONENT)
+    prepared = fake_run("critical", 5e-4, numerics={})  # 100 t0 of preparation at 1e-3
+    assert model(fixed) < model(prepared) < model(slow)
 
 
 def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):

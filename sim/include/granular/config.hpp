@@ -52,7 +52,22 @@ struct NumericsConfig {
     double stress_tolerance = 1e-3;       // per-sweep relative change of the stress sums
     double penetration_tolerance = 5e-4;  // predicted overlap after the step, in mean diameters
     double tolerance = 1e-3;              // impulse rule: sum|dR| / sum|R| per sweep
-    int max_sweeps = 500;
+    // While shearing, the impulse tolerance is `tolerance` at this strain per
+    // step and above, and shrinks in proportion to the strain per step below
+    // it (0: `tolerance` at any strain per step). Why: a slower shear changes
+    // the contact impulses less per step, so a fixed per-sweep tolerance
+    // leaves an error that grows against the step's real change; at
+    // I = 5e-4 the fixed 1e-3 lowered mu_eff by 0.0057 +- 0.0022 against
+    // the strict reference over four seeds, 1e-4 did not (BENCHMARKS.md,
+    // "A tolerance that follows the strain per step"). 2.5e-4 is the
+    // strain per step at I = 5e-3 and the default dt, where 1e-3 met the
+    // strict reference (two seeds).
+    double tolerance_strain_step = 2.5e-4;
+    // A cap, not a rule: 5000 since 0.7, because the strain-step tolerance
+    // asks ~270 sweeps per step at I = 5e-4 and 1-2 % of the steps then
+    // need more than 500; the tolerance was validated with this cap
+    // (BENCHMARKS.md). At I >= 5e-3 no step reaches 500.
+    int max_sweeps = 5000;
     // "conjugate_gradient": non-smooth conjugate gradient over the
     // Gauss–Seidel sweeps (same fixed point, fewer sweeps; BENCHMARKS.md);
     // "none": plain Gauss–Seidel (versions <= 0.3).
@@ -91,6 +106,8 @@ struct Config {
     double shear_rate() const;      // gamma_dot
     double inertia() const;         // I from gamma_dot
     double time_step() const;       // resolved dt
+    // Impulse tolerance of a shear step (numerics.tolerance_strain_step).
+    double shear_tolerance() const;
     double transient_strain() const;
 
     // Work estimate: steps of the preparation (preparation_time t0 / dt) and

@@ -73,6 +73,9 @@ public:
     double solid_fraction() const { return grains_.solid_volume() / cell_.volume(); }
     double max_overlap_seen() const { return max_overlap_seen_; }
     double total_sweeps() const { return total_sweeps_; }
+    // Steps whose Gauss–Seidel iteration stopped at max_sweeps before its
+    // stopping rule held (summary.json).
+    long long unconverged_steps() const { return unconverged_steps_; }
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
     // Impulses carried to the next step, labelled for the geometry after this
@@ -125,6 +128,7 @@ private:
     long long steps_ = 0;
     double time_ = 0.0, prep_time_ = 0.0, strain_ = 0.0;
     double max_overlap_seen_ = 0.0, total_sweeps_ = 0.0;
+    long long unconverged_steps_ = 0;
 
     // Accumulator of the sample in progress.
     Sample acc_;
