@@ -154,7 +154,7 @@ COMPARISON_FIELDS = {
 }
 CONFIG_MACROS = ("numerics.dt", "numerics.dt_scale", "numerics.stopping_rule",
                  "numerics.stress_tolerance", "numerics.penetration_tolerance",
-                 "numerics.tolerance",
+                 "numerics.tolerance", "numerics.tolerance_strain_step",
                  "numerics.max_sweeps", "numerics.barostat_mass",
                  "numerics.overlap_correction", "numerics.preparation_time",
                  "output.layers", "output.sample_strain", "drive.pressure")
