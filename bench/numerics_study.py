@@ -206,6 +206,15 @@ def study():
     # same cap of 5000 sweeps): the default itself, with the seed those lack.
     runs += [("I0.0005_s12_v070_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_strict",
               (3.0, 1.0))]
+    # ... and the two bounds the 0.4-0.6 defaults met only narrowly, with one
+    # more realisation each (2026-12-20): sigma_zz/sigma_yy at I = 5e-3
+    # (pooled -0.0105 over seeds 11 and 12 against the bound 0.01) and Phi at
+    # 5e-2 (-1.7 sigma, seed 11 alone). The 0.7 default is the 0.6 one there.
+    s13 = ["grains.seed=13"]
+    runs += [("I0.005_s13_v070_default", 5e-3, s13, "I0.005_s13_strict"),
+             ("I0.05_s12_v070_default", 5e-2, seed, "I0.05_s12_strict"),
+             ("I0.05_s12_strict", 5e-2, STRICT_NUMERICS + seed, None),
+             ("I0.005_s13_strict", 5e-3, STRICT_NUMERICS + s13, None, STRICT_DRIVE_5E3)]
     return runs
 
 
