@@ -34,8 +34,14 @@ def numerics_label(config):
     rule = n.get("stopping_rule", "impulse")
     tolerance = (n.get("tolerance", 1e-3) if rule == "impulse"
                  else n.get("stress_tolerance", 1e-3))
-    return f"{rule} {tolerance:g}" + ("" if n.get("acceleration", "conjugate_gradient")
-                                      == "conjugate_gradient" else " plain")
+    label = f"{rule} {tolerance:g}"
+    if rule == "impulse":
+        # Since simulator 0.7 the shear steps may run at a tighter tolerance.
+        shear = simconfig.shear_tolerance(config)
+        if abs(shear - tolerance) > 1e-6 * tolerance:
+            label += f" (shear {shear:.2g})"
+    return label + ("" if n.get("acceleration", "conjugate_gradient")
+                    == "conjugate_gradient" else " plain")
 
 
 def main(argv=None):
