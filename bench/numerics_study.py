@@ -204,7 +204,11 @@ def study():
     # Simulator 0.7: the tolerance follows the strain per step (1e-4 at
     # 5e-4, as the cg 1e-4 runs of seeds 11, 13 and 14 above, which had the
     # same cap of 5000 sweeps): the default itself, with the seed those lack.
-    runs += [("I0.0005_s12_v070_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_strict",
+    runs += [("I0.0005_s12_v070_default", 5e-4, ["grains.seed=12", "numerics.max_sweeps=5000"],
+              "I0.0005_s12_strict", (3.0, 1.0))]
+    # 0.7.1 put the cap back at 500 sweeps (at mu = 0.5 the 1e-4 is out of
+    # reach): the same run with the cap, which stops ~1 % of its steps.
+    runs += [("I0.0005_s12_v071_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_v070_default",
               (3.0, 1.0))]
     # ... and the two bounds the 0.4-0.6 defaults met only narrowly, with one
     # more realisation each (2026-12-20): sigma_zz/sigma_yy at I = 5e-3

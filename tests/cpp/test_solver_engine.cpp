@@ -287,6 +287,24 @@ TEST(StoppingRule, PreparationKeepsTheToleranceAndShearTightensIt) {
     EXPECT_EQ(sim.stopping_criterion().impulse_tolerance, cfg.shear_tolerance());
 }
 
+TEST(StoppingRule, StepsStoppedByTheCapAreCountedAndConvergedOnesAreNot) {
+    // summary.json's unconverged_steps: a step whose iteration ends at
+    // max_sweeps before its rule holds counts, a converged one does not.
+    // After the preparation the 250 grains form a packing, so every shear
+    // step has contacts to solve.
+    auto unconverged_shear_steps = [](const std::string& max_sweeps, const std::string& tolerance) {
+        Simulation sim(parse_config(packing_text(0.3), "test",
+                                    {"numerics.max_sweeps=" + max_sweeps,
+                                     "numerics.tolerance=" + tolerance}));
+        while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+        const long long before = sim.unconverged_steps();
+        for (int k = 0; k < 10; ++k) sim.advance();
+        return sim.unconverged_steps() - before;
+    };
+    EXPECT_EQ(unconverged_shear_steps("2", "1e-9"), 10);
+    EXPECT_EQ(unconverged_shear_steps("5000", "0.5"), 0);
+}
+
 namespace {
 
 // Every pair whose gap is below `cutoff`, by brute force over all pairs.

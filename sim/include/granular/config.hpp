@@ -63,11 +63,15 @@ struct NumericsConfig {
     // strain per step at I = 5e-3 and the default dt, where 1e-3 met the
     // strict reference (two seeds).
     double tolerance_strain_step = 2.5e-4;
-    // A cap, not a rule: 5000 since 0.7, because the strain-step tolerance
-    // asks ~270 sweeps per step at I = 5e-4 and 1-2 % of the steps then
-    // need more than 500; the tolerance was validated with this cap
-    // (BENCHMARKS.md). At I >= 5e-3 no step reaches 500.
-    int max_sweeps = 5000;
+    // A cap on the cost of a step, not a rule. Kept at 500 (0.7.0 had 5000):
+    // at I = 5e-4 the strain-step tolerance (1e-4) needs ~270 sweeps per
+    // step for mu = 0.2 and cuts 1.1 % of the steps at 500, but for mu = 0.5
+    // it is out of reach in most steps (mean ~2900 sweeps per step against a
+    // cap of 5000, the residual stalling at ~2e-4), which made one
+    // quasi-static run ten times slower (BENCHMARKS.md, "A tolerance that
+    // follows the strain per step"). Steps stopped by the cap are counted
+    // (Simulation::unconverged_steps, summary.json).
+    int max_sweeps = 500;
     // "conjugate_gradient": non-smooth conjugate gradient over the
     // Gauss–Seidel sweeps (same fixed point, fewer sweeps; BENCHMARKS.md);
     // "none": plain Gauss–Seidel (versions <= 0.3).
