@@ -33,7 +33,10 @@ seeds 13 and 14: 1e-4 cost 8.1 times the wall time of 1e-3, 0.91; 3e-4 cost
 2.3 times, 0.69). Since simulator 0.7 the shear steps' tolerance follows
 the strain per step (simconfig.shear_tolerance), 1e-4 at I = 5e-4; the
 preparation steps keep numerics.tolerance. The stress rule is costed as the
-table.
+table. The table has no friction dependence: the `full` profile's critical
+runs with 0.7.1 took 0.66-0.86 times this estimate at mu = 0.1, 0.71-1.31 at
+0.2 and 1.3-2.0 at 0.5, where the quasi-static steps run to max_sweeps
+(BENCHMARKS.md); once runs have finished, RateModel uses their rates.
 Above TABLE_GRAINS grains the rate grows like N**SIZE_EXPONENT: `make bench`
 with 0.6 (one thread, I = 5e-3) measured 8.2 s per unit strain at 1000 grains
 and 49.7 s at 5000, 1.21 times more per grain-step, ln(1.21)/ln 5 = 0.12.
