@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-// 02: the frame writer's state follows the simulation's.
+// 02: the frame writer's state follows the simulation's; 03: the count of
+// steps stopped by max_sweeps (0.7).
 constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '3'};
 
 std::string utc_now() {
