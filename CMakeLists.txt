@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_shear VERSION 0.8.0 LANGUAGES CXX)
+project(granular_shear VERSION 0.7.1 LANGUAGES CXX)
 
 # The simulator's version enters the pipeline's run hash: bump it whenever a
 # change alters results.

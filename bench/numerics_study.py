@@ -47,8 +47,7 @@ STRICT_NUMERICS = [FIXED, 'numerics.stopping_rule="impulse"', "numerics.toleranc
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
-DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0), 1e-3: (5.0, 1.0), 2e-3: (5.0, 1.0),
-         1e-2: (20.0, 4.0)}
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0), 1e-3: (5.0, 1.0), 2e-3: (5.0, 1.0)}
 # The strict reference at I = 5e-3 needs ~700 sweeps per step at dt 0.025 t0
 # (~350 s of one core per unit strain): it is sheared less far.
 STRICT_DRIVE_5E3 = (8.0, 2.0)
@@ -220,31 +219,6 @@ def study():
              ("I0.05_s12_v070_default", 5e-2, seed, "I0.05_s12_strict"),
              ("I0.05_s12_strict", 5e-2, STRICT_NUMERICS + seed, None),
              ("I0.005_s13_strict", 5e-3, STRICT_NUMERICS + s13, None, STRICT_DRIVE_5E3)]
-    # Simulator 0.8 shears at dt = 0.1 t0 from I = 5e-3 on (the time-step
-    # study above found 0.1 t0 within one error of 0.025-0.05 t0 there, in
-    # two seeds): that default against the strict references of five seeds,
-    # two of them new, with the 0.05 t0 runs of those two beside it; and at
-    # I = 1e-2, the other end of the range the rule changes (above 2e-2 the
-    # cap of 1e-3 strain per step sets dt at either scale).
-    for s in (11, 12, 13, 14, 15):
-        runs += [(f"I0.005_s{s}_dt0.1", 5e-3,
-                  ["numerics.dt_scale=0.1", f"grains.seed={s}"],
-                  "I0.005_strict" if s == 11 else f"I0.005_s{s}_strict")]
-    for s in (14, 15):
-        runs += [(f"I0.005_s{s}_dt0.05", 5e-3,
-                  ["numerics.dt_scale=0.05", f"grains.seed={s}"], f"I0.005_s{s}_strict")]
-    for s in (11, 12):
-        runs += [(f"I0.01_s{s}_dt{dt:g}", 1e-2,
-                  [f"numerics.dt_scale={dt:g}", f"grains.seed={s}"],
-                  None if dt == 0.05 else f"I0.01_s{s}_dt0.05") for dt in (0.05, 0.1)]
-    # ... and at the ends of the friction sweep, which runs at I = 5.2e-3.
-    for mu in (0.0, 1.0):
-        runs += [(f"I0.005_mu{mu:g}_dt{dt:g}", 5e-3,
-                  [f"numerics.dt_scale={dt:g}", f"contact.friction={mu:g}"],
-                  None if dt == 0.05 else f"I0.005_mu{mu:g}_dt0.05") for dt in (0.05, 0.1)]
-    for s in (14, 15):
-        runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
-                  STRICT_DRIVE_5E3)]
     return runs
 
 

@@ -45,10 +45,8 @@ const std::vector<std::string> kOldNumerics = {
     "numerics.tolerance_strain_step=0", "numerics.max_sweeps=500", "numerics.dt_scale=0.05",
     "numerics.skin=0", "numerics.acceleration=\"none\""};
 // Simulator 0.3: the stress rule (overlap bound 5e-4 d) with plain sweeps.
-// (0.3 had dt = 0.05 t0 at every I.)
 const std::vector<std::string> kNumerics03 = {"numerics.stopping_rule=\"stress\"",
-                                              "numerics.acceleration=\"none\"",
-                                              "numerics.dt_scale=0.05"};
+                                                    "numerics.acceleration=\"none\""};
 
 struct Measurement {
     double updates_per_second = 0, updates_per_cpu_second = 0, sweeps_per_step = 0;

@@ -35,7 +35,6 @@ from typing import Any
 
 from figures import FIGURES
 from pipeline.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
-from pipeline.simconfig import DEFAULT_DT_SCALE, FAST_FLOW_DT_SCALE, FAST_FLOW_INERTIA
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
@@ -399,11 +398,6 @@ def provenance(profile: str, values: dict) -> str:
         "RunOrderedQSix": fmt_value(ORDERED_Q6),
         "RunOrderedSystemsCount": str(sum(r.startswith("systems/") for r in runs["ordered_runs"])),
         "RunBondFactor": fmt_value(NEIGHBOUR_FACTOR),
-        # the simulator's default time step (Config::dt_scale), as the
-        # pipeline mirrors it
-        "DefaultDtScaleSlowFlow": fmt_value(DEFAULT_DT_SCALE),
-        "DefaultDtScaleFastFlow": fmt_value(FAST_FLOW_DT_SCALE),
-        "DefaultDtFastFlowInertia": fmt_value(FAST_FLOW_INERTIA),
         "ValuesOrigin": (r"values.json from the tables in \texttt{" + latex_escape(at(values, "tables"))
                          + "} (profile " + rf"\texttt{{{latex_escape(at(values, 'profile'))}}})"),
     }

@@ -92,7 +92,8 @@ class _SetBuilder:
         inputs.setdefault("n_grains", config["grains"]["count"])
         inputs.setdefault("seed", config["grains"].get("seed", 1))
         inputs.setdefault("strain", config["drive"]["strain"])
-        inputs.setdefault("dt_scale", simconfig.dt_scale(config))
+        inputs.setdefault("dt_scale", config.get("numerics", {}).get(
+            "dt_scale", simconfig.DEFAULT_DT_SCALE))
         self.runs.append(Run(self.set_name, label, inputs, config))
 
 

@@ -63,12 +63,7 @@ KEY_TYPES = {
 # Simulator defaults the pipeline needs for its own estimates (cost, ETA);
 # they never enter a config file, so a changed default cannot go unnoticed:
 # the simulator version is part of every run hash.
-# numerics.dt_scale when not given: the slow-flow value below FAST_FLOW_INERTIA,
-# the fast-flow one from there on (kSlowFlowDtScale, kFastFlowDtScale and
-# kFastFlowInertia in sim/include/granular/config.hpp).
 DEFAULT_DT_SCALE = 0.05
-FAST_FLOW_DT_SCALE = 0.1
-FAST_FLOW_INERTIA = 5e-3
 DEFAULT_PREPARATION_TIME = 100.0
 MAX_STRAIN_PER_STEP = 1e-3   # the simulator's kAutoStrainPerStep (sim/include/granular/config_bounds.hpp)
 # numerics.tolerance and numerics.tolerance_strain_step (sim/include/granular/config.hpp)
@@ -150,17 +145,7 @@ def _dt_scale(config):
     numerics = config.get("numerics", {})
     if "dt" in numerics:
         return numerics["dt"] / _time_unit(config)
-    return dt_scale(config)
-
-
-def dt_scale(config):
-    """numerics.dt_scale as the simulator resolves it (Config::dt_scale):
-    the given value, else the default for the run's inertia number."""
-    numerics = config.get("numerics", {})
-    if "dt_scale" in numerics:
-        return numerics["dt_scale"]
-    fast = imposed_inertia(config) >= FAST_FLOW_INERTIA
-    return FAST_FLOW_DT_SCALE if fast else DEFAULT_DT_SCALE
+    return numerics.get("dt_scale", DEFAULT_DT_SCALE)
 
 
 def strain_per_step(config):

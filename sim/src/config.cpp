@@ -165,16 +165,8 @@ double Config::inertia() const { return shear_rate() * time_unit(); }
 double Config::time_step() const {
     if (numerics.dt) return *numerics.dt;
     // Resolve rearrangements (time scale t0) and keep the strain per step small.
-    const double dt = dt_scale() * time_unit();
+    const double dt = numerics.dt_scale * time_unit();
     return std::min(dt, bounds::kAutoStrainPerStep / shear_rate());
-}
-
-double Config::dt_scale() const {
-    if (numerics.dt_scale) return *numerics.dt_scale;
-    // The imposed I where there is one, so that I = 5e-3 as written is at
-    // the threshold, not a rounding below it.
-    const double I = drive.inertia ? *drive.inertia : inertia();
-    return I >= kFastFlowInertia ? kFastFlowDtScale : kSlowFlowDtScale;
 }
 
 double Config::shear_tolerance() const {
@@ -302,10 +294,9 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
                 "numerics.dt gives a strain of " + num(*c.numerics.dt * c.shear_rate()) +
                     " per step, above " + num(b::kMaxStrainPerStep));
     }
-    c.numerics.dt_scale = r.number("numerics", "dt_scale");
-    if (c.numerics.dt_scale)
-        require(*c.numerics.dt_scale > 0.0 && *c.numerics.dt_scale <= b::kMaxDtScale, r,
-                "numerics.dt_scale must be in (0, " + num(b::kMaxDtScale) + "]");
+    c.numerics.dt_scale = r.number("numerics", "dt_scale").value_or(c.numerics.dt_scale);
+    require(c.numerics.dt_scale > 0.0 && c.numerics.dt_scale <= b::kMaxDtScale, r,
+            "numerics.dt_scale must be in (0, " + num(b::kMaxDtScale) + "]");
     c.numerics.stopping_rule =
         r.text("numerics", "stopping_rule").value_or(c.numerics.stopping_rule);
     require(c.numerics.stopping_rule == "stress" || c.numerics.stopping_rule == "impulse", r,
@@ -435,9 +426,7 @@ std::string resolved_toml(const Config& c, bool with_writer_keys) {
     o << "strain = " << c.drive.strain << "\ntransient = " << c.transient_strain() << "\n";
     o << "# derived: shear_rate = " << c.shear_rate() << ", inertia = " << c.inertia()
       << ", mean diameter = " << c.mean_diameter() << "\n\n";
-    o << "[numerics]\ndt = " << c.time_step() << "\ndt_scale = " << c.dt_scale()
-      << "\n# (dt_scale when not given: " << kSlowFlowDtScale << " below I = "
-      << kFastFlowInertia << ", " << kFastFlowDtScale << " from there on)"
+    o << "[numerics]\ndt = " << c.time_step() << "\ndt_scale = " << c.numerics.dt_scale
       << "\nstopping_rule = \"" << c.numerics.stopping_rule << "\""
       << "\nstress_tolerance = " << c.numerics.stress_tolerance
       << "\npenetration_tolerance = " << c.numerics.penetration_tolerance

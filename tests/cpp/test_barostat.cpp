@@ -47,12 +47,8 @@ TEST_P(Barostat, ReachesAndHoldsTheTargetStress) {
     ASSERT_GE(n, 40u);
     // Time-averaged sigma_yy on target within 3 %.
     EXPECT_NEAR(mean(syy, half / 2, n) / pressure, 1.0, 0.03);
-    // No growing oscillation of the box. The floor is the size of the
-    // box's own fluctuations at 150 grains (second-half stddev 0.3-0.9 % of
-    // Ly over six seeds at either default dt, 2026-12-21): against a floor
-    // of 0.1 % the statistic failed in two seeds of six at dt 0.1 t0 with no
-    // growth in the amplitude, which an instability would bring.
-    EXPECT_LT(stddev(Ly, half, n), 2.0 * stddev(Ly, half / 2, half) + 5e-3 * Ly.back());
+    // No growing oscillation of the box.
+    EXPECT_LT(stddev(Ly, half, n), 2.0 * stddev(Ly, half / 2, half) + 1e-3 * Ly.back());
     // A dense packing, not a gas.
     EXPECT_GT(sim.solid_fraction(), 0.55);
 }

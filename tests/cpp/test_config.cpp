@@ -29,41 +29,18 @@ TEST(Config, ValidConfigResolvesDefaultsAndDerivedValues) {
     EXPECT_DOUBLE_EQ(c.transient_strain(), 2.5);
     EXPECT_NEAR(c.inertia(), 5e-3, 1e-15);
     EXPECT_NEAR(c.shear_rate(), 5e-3 / 2.3, 1e-15);  // t0 = d sqrt(rho/p) = 2.3
-    EXPECT_NEAR(c.time_step(), 0.1 * 2.3, 1e-15);  // I = 5e-3: the fast-flow dt
+    EXPECT_NEAR(c.time_step(), 0.05 * 2.3, 1e-15);
     EXPECT_EQ(c.output.layers, 40);
 }
 
-TEST(Config, DefaultTimeStepIsTheSlowFlowOneBelowTheThresholdAndTheFastFlowOneFromIt) {
-    const double t0 = 2.3;
-    auto dt_at = [&](const std::string& inertia, std::vector<std::string> sets = {}) {
-        sets.push_back("drive.inertia=" + inertia);
-        return parse_config(kValid, "run.toml", sets).time_step();
-    };
-    EXPECT_NEAR(dt_at("4.999e-3"), 0.05 * t0, 1e-15);
-    EXPECT_NEAR(dt_at("5e-3"), 0.1 * t0, 1e-15);
-    EXPECT_NEAR(dt_at("5e-4"), 0.05 * t0, 1e-15);
-    // I = 2e-2: both scales exceed the cap of 1e-3 strain per step.
-    EXPECT_NEAR(dt_at("2e-2") * 2e-2 / t0, 1e-3, 1e-15);
-    // An explicit dt_scale holds at every I (the strict reference's 0.025).
-    EXPECT_NEAR(dt_at("5e-3", {"numerics.dt_scale=0.025"}), 0.025 * t0, 1e-15);
-    EXPECT_NEAR(dt_at("5e-4", {"numerics.dt_scale=0.1"}), 0.1 * t0, 1e-15);
-    // A shear rate instead of I: the threshold applies to the I it gives.
-    const Config by_rate = parse_config(
-        "[grains]\ncount = 400\nradius_min = 1.0\nradius_max = 1.3\n[contact]\nfriction = 0.2\n"
-        "[drive]\npressure = 1.0\nshear_rate = 0.01\nstrain = 10\n",
-        "run.toml");  // I = 0.01 * 2.3 = 0.023
-    EXPECT_NEAR(by_rate.time_step() * 0.01, 1e-3, 1e-15);
-    EXPECT_DOUBLE_EQ(by_rate.dt_scale(), 0.1);
-}
-
 TEST(Config, ShearToleranceFollowsTheStrainPerStep) {
-    // At I = 5e-3 and its default dt (0.1 t0) the strain per step is twice
-    // the reference 2.5e-4: numerics.tolerance itself.
+    // At I = 5e-3 and dt = 0.05 t0 the strain per step is the reference
+    // 2.5e-4: numerics.tolerance itself.
     EXPECT_EQ(parse_config(kValid, "run.toml").shear_tolerance(), 1e-3);
     // Ten times slower: ten times tighter.
     EXPECT_NEAR(parse_config(kValid, "run.toml", {"drive.inertia=5e-4"}).shear_tolerance(), 1e-4,
                 1e-15);
-    // At 0.025 t0 the strain per step is half the reference.
+    // Half the time step: half the strain per step.
     EXPECT_NEAR(parse_config(kValid, "run.toml", {"numerics.dt_scale=0.025"}).shear_tolerance(),
                 5e-4, 1e-15);
     // Faster than the reference: never looser than numerics.tolerance.
@@ -138,17 +115,12 @@ TEST(Config, RejectsBadInputWithOneLineMessages) {
 }
 
 TEST(Config, WorkEstimateIsTheHandCount) {
-    // t0 = 2.3, dt = 0.05 t0 (set: I = 5e-3 would default to 0.1 t0);
-    // preparation 100 t0 = 2000 steps; a shear step advances I * dt/t0 =
-    // 2.5e-4 of strain, so strain 10 takes 40000.
-    const Config c = parse_config(kValid, "run.toml", {"numerics.dt_scale=0.05"});
+    // t0 = 2.3, dt = 0.05 t0; preparation 100 t0 = 2000 steps; a shear step
+    // advances I * dt/t0 = 2.5e-4 of strain, so strain 10 takes 40000.
+    const Config c = parse_config(kValid, "run.toml");
     const Config::StepEstimate e = c.estimated_steps();
     EXPECT_NEAR(e.preparation, 2000.0, 1.0);
     EXPECT_NEAR(e.shear, 40000.0, 1.0);
-    // The default at I = 5e-3, 0.1 t0: half of each.
-    const Config::StepEstimate fast = parse_config(kValid, "run.toml").estimated_steps();
-    EXPECT_NEAR(fast.preparation, 1000.0, 1.0);
-    EXPECT_NEAR(fast.shear, 20000.0, 1.0);
     // With I = 0.05 the strain per step hits the automatic cap 1e-3.
     EXPECT_NEAR(parse_config(kValid, "run.toml", {"drive.inertia=0.05"}).estimated_steps().shear,
                 10.0 / 1e-3, 1.0);
@@ -166,7 +138,7 @@ TEST(Config, RefusesValuesOutsideTheSanityBoundsWithTheReason) {
         {"drive.inertia=1e300", "drive.inertia must be in (0, 1]"},
         {"drive.inertia=1e-300", "steps"},
         {"drive.strain=4611686018427387904", "drive.strain"},
-        {"numerics.preparation_time=4611686018427387904", "steps (preparation 4.6"},
+        {"numerics.preparation_time=4611686018427387904", "steps (preparation 9.2"},
         {"numerics.dt=1e-300", "steps"},
         {"numerics.dt_scale=1e-300", "steps"},
         // and their relatives

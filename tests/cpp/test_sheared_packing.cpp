@@ -41,9 +41,6 @@ TEST(ShearedPacking, SteadyStateAveragesArePhysical) {
     const double zz = block_average(szz).mean;
     EXPECT_GT(zz, 0.75);
     EXPECT_LT(zz, 1.0);
-    // Rigid grains: overlaps stay far below a diameter. (The largest overlap
-    // grows like dt^2: ~1.6e-3 d here at the default 0.1 t0 of I >= 5e-3,
-    // 2-3e-3 d in the time-step study at I = 5e-3, where the observables
-    // did not move.)
-    EXPECT_LT(sim.max_overlap_seen() / cfg.mean_diameter(), 5e-3);
+    // Rigid grains: overlaps stay far below a diameter.
+    EXPECT_LT(sim.max_overlap_seen() / cfg.mean_diameter(), 1e-3);
 }

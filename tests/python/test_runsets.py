@@ -47,11 +47,7 @@ def test_inertia_series_spans_two_and_a_half_decades_at_fixed_rho_p_dt(name):
         assert "dt" not in run.config.get("numerics", {})
         assert run.config["contact"]["friction"] == 0.2
         assert (run.config["grains"]["radius_min"], run.config["grains"]["radius_max"]) == (1.0, 1.3)
-    # The default time step of each I (simconfig.dt_scale), none set by the series.
-    for run in series:
-        fast = run.config["drive"]["inertia"] >= simconfig.FAST_FLOW_INERTIA
-        assert run.inputs["dt_scale"] == (simconfig.FAST_FLOW_DT_SCALE if fast
-                                          else simconfig.DEFAULT_DT_SCALE)
+    assert len({r.inputs["dt_scale"] for r in series}) == 1
 
 
 @pytest.mark.parametrize("name", FULL_PROFILES)

@@ -41,21 +41,9 @@ struct DriveConfig {
     std::optional<double> transient;  // default 0.25 * strain
 };
 
-// The time step in units of t0 when neither numerics.dt nor numerics.dt_scale
-// is given: the largest that kept mu_eff, Phi and sigma_zz/sigma_yy within
-// their errors of the smallest one studied (BENCHMARKS.md, "The time step"),
-// 0.05 t0 in slow flow and 0.1 t0 from I = 5e-3 on. At 5e-4 and 1e-3 dt =
-// 0.1 t0 lowered mu_eff by 2.4-4.6 sigma, at 2e-3 the two seeds disagreed;
-// at 5e-3 it stayed within one error in two seeds (and 0.2 t0 did not).
-// Below the threshold nothing changes against simulator 0.7; above 2e-2 the
-// strain-per-step cap (bounds::kAutoStrainPerStep) sets dt at either scale.
-inline constexpr double kSlowFlowDtScale = 0.05;
-inline constexpr double kFastFlowDtScale = 0.1;
-inline constexpr double kFastFlowInertia = 5e-3;
-
 struct NumericsConfig {
     std::optional<double> dt;
-    std::optional<double> dt_scale;  // unset: kSlowFlowDtScale or kFastFlowDtScale by I
+    double dt_scale = 0.05;
     // Stopping rule of the Gauss–Seidel iteration: "impulse" (sum|dR|/sum|R|
     // per sweep below `tolerance`; the default again since 0.4, because every
     // stress-rule setting tried lowered mu_eff against the strict reference,
@@ -73,8 +61,7 @@ struct NumericsConfig {
     // the strict reference over four seeds, 1e-4 did not (BENCHMARKS.md,
     // "A tolerance that follows the strain per step"). 2.5e-4 is the
     // strain per step at I = 5e-3 and the default dt, where 1e-3 met the
-    // strict reference (two seeds), at the dt of simulator 0.7 (0.05 t0;
-    // 0.8 shears there at 0.1 t0, which leaves the factor at 1).
+    // strict reference (two seeds).
     double tolerance_strain_step = 2.5e-4;
     // A cap on the cost of a step, not a rule. Kept at 500 (0.7.0 had 5000):
     // at I = 5e-4 the strain-step tolerance (1e-4) needs ~270 sweeps per
@@ -123,7 +110,6 @@ struct Config {
     double shear_rate() const;      // gamma_dot
     double inertia() const;         // I from gamma_dot
     double time_step() const;       // resolved dt
-    double dt_scale() const;        // numerics.dt_scale, or the default for this I
     // Impulse tolerance of a shear step (numerics.tolerance_strain_step).
     double shear_tolerance() const;
     double transient_strain() const;
