@@ -47,7 +47,8 @@ STRICT_NUMERICS = [FIXED, 'numerics.stopping_rule="impulse"', "numerics.toleranc
 
 # Strain and transient per inertia number: long enough for error bars of a
 # few 1e-3 in mu_eff at N = 1000, short enough for one session.
-DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0), 1e-3: (5.0, 1.0), 2e-3: (5.0, 1.0)}
+DRIVE = {5e-3: (20.0, 4.0), 5e-4: (5.0, 1.0), 5e-2: (20.0, 4.0), 1e-3: (5.0, 1.0), 2e-3: (5.0, 1.0),
+         1e-2: (20.0, 4.0)}
 # The strict reference at I = 5e-3 needs ~700 sweeps per step at dt 0.025 t0
 # (~350 s of one core per unit strain): it is sheared less far.
 STRICT_DRIVE_5E3 = (8.0, 2.0)
@@ -219,6 +220,40 @@ def study():
              ("I0.05_s12_v070_default", 5e-2, seed, "I0.05_s12_strict"),
              ("I0.05_s12_strict", 5e-2, STRICT_NUMERICS + seed, None),
              ("I0.005_s13_strict", 5e-3, STRICT_NUMERICS + s13, None, STRICT_DRIVE_5E3)]
+    # A candidate default (2026-12-21): dt = 0.1 t0 from I = 5e-3 on (the
+    # time-step study above found 0.1 t0 within one error of 0.025-0.05 t0
+    # there, in two seeds), against the strict references of five seeds and
+    # paired with 0.05 t0 runs of the same seeds; and at I = 1e-2, the other
+    # end of the range it would change (above 2e-2 the cap of 1e-3 strain
+    # per step sets dt at either scale). Rejected: BENCHMARKS.md, "A longer
+    # time step in faster flow, tried and rejected".
+    for s in (11, 12, 13, 14, 15):
+        runs += [(f"I0.005_s{s}_dt0.1", 5e-3,
+                  ["numerics.dt_scale=0.1", f"grains.seed={s}"],
+                  "I0.005_strict" if s == 11 else f"I0.005_s{s}_strict")]
+    for s in (16, 17):
+        runs += [(f"I0.005_s{s}_dt0.1", 5e-3, ["numerics.dt_scale=0.1", f"grains.seed={s}"],
+                  f"I0.005_s{s}_dt0.05")]
+    for s in (14, 15, 16, 17):
+        runs += [(f"I0.005_s{s}_dt0.05", 5e-3,
+                  ["numerics.dt_scale=0.05", f"grains.seed={s}"], f"I0.005_s{s}_strict")]
+    for s in (11, 12, 13, 14):
+        runs += [(f"I0.01_s{s}_dt{dt:g}", 1e-2,
+                  [f"numerics.dt_scale={dt:g}", f"grains.seed={s}"],
+                  None if dt == 0.05 else f"I0.01_s{s}_dt0.05") for dt in (0.05, 0.1)]
+    # ... and at the ends of the friction sweep, which runs at I = 5.2e-3.
+    for mu in (0.0, 1.0):
+        runs += [(f"I0.005_mu{mu:g}_dt{dt:g}", 5e-3,
+                  [f"numerics.dt_scale={dt:g}", f"contact.friction={mu:g}"],
+                  None if dt == 0.05 else f"I0.005_mu{mu:g}_dt0.05") for dt in (0.05, 0.1)]
+    # At I = 5e-4 the one strict reference of gamma = 5 is seed 11's: the
+    # default beside it at the same strain (run with the binary of 87216be,
+    # "0.8.0", whose numerics at 5e-4 are 0.7.1's: its dt rule, reverted,
+    # changed dt only from I = 5e-3 on).
+    runs += [("I0.0005_s11_v080_default", 5e-4, [], "I0.0005_strict")]
+    for s in (14, 15):
+        runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
+                  STRICT_DRIVE_5E3)]
     return runs
 
 
@@ -310,6 +345,7 @@ def seed_ensembles():
     part within the first steps), so each run is one realisation."""
     strict_5e4 = ["I0.0005_strict", "I0.0005_s12_strict", "I0.0005_s13_strict",
                   "I0.0005_s14_strict"]
+    strict_5e3 = ["I0.005_strict"] + [f"I0.005_s{s}_strict" for s in (12, 13, 14, 15)]
     return [(5e-4, "default (cg, impulse 1e-3)",
              ["I0.0005_v060_cg_impulse0.001", "I0.0005_s12_cg_impulse0.001_dt0.05",
               "I0.0005_s13_default", "I0.0005_s14_default"], strict_5e4),
@@ -325,7 +361,14 @@ def seed_ensembles():
              strict_5e4),
             (5e-3, "default (cg, impulse 1e-3)",
              ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001"],
-             ["I0.005_strict", "I0.005_s12_strict"])]
+             ["I0.005_strict", "I0.005_s12_strict"]),
+            # the candidate dt = 0.1 t0 at I = 5e-3, and beside it the
+            # default 0.05 t0 (the 0.6/0.7 default runs and two new seeds)
+            (5e-3, "default at dt 0.1 t0",
+             [f"I0.005_s{s}_dt0.1" for s in (11, 12, 13, 14, 15)], strict_5e3),
+            (5e-3, "default (dt 0.05 t0)",
+             ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001",
+              "I0.005_s13_v070_default", "I0.005_s14_dt0.05", "I0.005_s15_dt0.05"], strict_5e3)]
 
 
 def ensemble(summaries, key):

@@ -37,6 +37,13 @@ table. The table has no friction dependence: the `full` profile's critical
 runs with 0.7.1 took 0.66-0.86 times this estimate at mu = 0.1, 0.71-1.31 at
 0.2 and 1.3-2.0 at 0.5, where the quasi-static steps run to max_sweeps
 (BENCHMARKS.md); once runs have finished, RateModel uses their rates.
+A longer step costs more per step (a wider candidate margin, more sweeps):
+above the table's dt_scale of 0.05 a step is estimated at
+(dt_scale / 0.05)**LONGER_STEP_EXPONENT times the table. `make bench`
+(N = 1000, I = 5e-3, one thread, 2026-12-21) measured 3354 rows and 70.0
+sweeps per step at dt_scale 0.1 against 3040 and 63.5 at 0.05, 1.22 times
+the updates per step: ln(1.22)/ln 2 = 0.29. Shorter steps are costed as
+the table (their sweeps fall at some I and rise at others, BENCHMARKS.md).
 Above TABLE_GRAINS grains the rate grows like N**SIZE_EXPONENT: `make bench`
 with 0.6 (one thread, I = 5e-3) measured 8.2 s per unit strain at 1000 grains
 and 49.7 s at 5000, 1.21 times more per grain-step, ln(1.21)/ln 5 = 0.12.
@@ -67,6 +74,8 @@ SIZE_EXPONENT = 0.12
 TABLE_IMPULSE_TOLERANCE = 1e-3     # the simulator's default, which the table was measured with
 LOOSER_TOLERANCE_EXPONENT = 0.5
 TIGHTER_TOLERANCE_EXPONENT = 0.9
+TABLE_DT_SCALE = 0.05              # the time step the table was measured with
+LONGER_STEP_EXPONENT = 0.29
 TIME_SAFETY_FACTOR = 1.5
 TIME_MARGIN_SECONDS = 600          # start-up, preparation estimate error, checkpoint
 TIME_STEPS_HOURS = (0.5, 1, 2, 4, 8, 12, 24)
@@ -105,16 +114,18 @@ def tolerance_factor(tolerance):
 
 
 def numerics_factor(config):
-    """Cost of a run's stopping rule relative to the table's (see above): the
-    preparation steps at numerics.tolerance, the shear steps at the shear
-    tolerance, weighted by their estimated counts."""
+    """Cost of a run's step relative to the table's (see above): the step
+    length, and for the impulse rule the preparation steps at
+    numerics.tolerance and the shear steps at the shear tolerance, weighted
+    by their estimated counts."""
     numerics = config.get("numerics", {})
+    step = max(1.0, simconfig.step_scale(config) / TABLE_DT_SCALE) ** LONGER_STEP_EXPONENT
     if numerics.get("stopping_rule", "impulse") != "impulse":
-        return 1.0
+        return step
     preparation, shear = simconfig.estimated_step_counts(config)
     prepare = tolerance_factor(numerics.get("tolerance", TABLE_IMPULSE_TOLERANCE))
     sheared = tolerance_factor(simconfig.shear_tolerance(config))
-    return (preparation * prepare + shear * sheared) / (preparation + shear)
+    return step * (preparation * prepare + shear * sheared) / (preparation + shear)
 
 
 def _default_for(run):

@@ -138,10 +138,12 @@ def estimated_step_counts(config):
     """
     numerics = config.get("numerics", {})
     preparation = numerics.get("preparation_time", DEFAULT_PREPARATION_TIME)
-    return preparation / _dt_scale(config), config["drive"]["strain"] / strain_per_step(config)
+    return preparation / step_scale(config), config["drive"]["strain"] / strain_per_step(config)
 
 
-def _dt_scale(config):
+def step_scale(config):
+    """The time step in units of t0 before the strain-per-step cap: an
+    explicit numerics.dt over t0, else numerics.dt_scale or its default."""
     numerics = config.get("numerics", {})
     if "dt" in numerics:
         return numerics["dt"] / _time_unit(config)
@@ -150,7 +152,7 @@ def _dt_scale(config):
 
 def strain_per_step(config):
     """γ̇·dt of a shear step: I·dt_scale, at most MAX_STRAIN_PER_STEP."""
-    return min(imposed_inertia(config) * _dt_scale(config), MAX_STRAIN_PER_STEP)
+    return min(imposed_inertia(config) * step_scale(config), MAX_STRAIN_PER_STEP)
 
 
 def shear_tolerance(config):

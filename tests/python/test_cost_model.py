@@ -8,7 +8,8 @@ import pytest
 from pipeline import cost
 
 
-FIXED = {"tolerance_strain_step": 0.0}  # the table's own numerics at any I
+# the table's own numerics at any I: a fixed tolerance and dt = 0.05 t0
+FIXED = {"tolerance_strain_step": 0.0, "dt_scale": 0.05}
 
 
 def fake_run(set_name, inertia, grains=500, strain=4.0, numerics=FIXED):
@@ -76,6 +77,22 @@ def test_the_strain_step_tolerance_makes_slow_shear_costlier():
     assert model(slow) == pytest.approx(model(fixed) * 10 ** cost.TIGHTER_TOLERANCE_EXPONENT)
     prepared = fake_run("critical", 5e-4, numerics={})  # 100 t0 of preparation at 1e-3
     assert model(fixed) < model(prepared) < model(slow)
+
+
+def test_a_longer_step_costs_more_per_step_and_less_per_strain():
+    """A step of 0.1 t0 is estimated at 2**LONGER_STEP_EXPONENT times the
+    table's (measured at 0.05 t0), and half as many are needed."""
+    from pipeline import simconfig
+    model = cost.RateModel()
+    table = fake_run("inertia", 5e-3)
+    longer = fake_run("inertia", 5e-3, numerics={**FIXED, "dt_scale": 0.1})
+    assert model(longer) == pytest.approx(model(table) * 2 ** cost.LONGER_STEP_EXPONENT)
+    assert (model(longer) * simconfig.estimated_cost(longer.config)
+            < 0.7 * model(table) * simconfig.estimated_cost(table.config))
+    # A shorter one (at a fixed tolerance, which would otherwise tighten)
+    # is costed as the table.
+    shorter = fake_run("inertia", 5e-3, numerics={**FIXED, "dt_scale": 0.01})
+    assert model(shorter) == pytest.approx(model(table))
 
 
 def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):
