@@ -30,24 +30,42 @@ inline double excess_overlap(const ContactRow& c, double un, double dt,
 // Relative velocity of the contact points (i minus j's image), with the
 // image's Lees–Edwards velocity and the affine dilation of the box.
 template <class Lever>
-inline Vec3 relative_velocity(const ContactRow& c, const Vec3* v, const Vec3* w, const Lever& gi,
+inline Vec3 relative_velocity(const ContactRow& c, const GrainMotion* m, const Lever& gi,
                               const Lever& gj, double dilation_rate) {
-    Vec3 u = v[c.i] - v[c.j];
+    Vec3 u = velocity_of(m[c.i]) - velocity_of(m[c.j]);
     u.x() -= c.image_vx;
     u.y() += dilation_rate * c.branch_y;
-    u -= (gi.radius * w[c.i] + gj.radius * w[c.j]).cross(c.normal);
+    u -= (gi.radius * spin_of(m[c.i]) + gj.radius * spin_of(m[c.j])).cross(c.normal);
     return u;
 }
 
 // Apply an impulse change of a contact to both grains (equal and opposite).
 template <class Lever>
-inline void apply_impulse(const ContactRow& c, const Vec3& dr, Vec3* v, Vec3* w,
-                          const Lever& gi, const Lever& gj) {
-    v[c.i] += gi.inv_mass * dr;
-    v[c.j] -= gj.inv_mass * dr;
+inline void apply_impulse(const ContactRow& c, const Vec3& dr, GrainMotion* m, const Lever& gi,
+                          const Lever& gj) {
+    velocity_of(m[c.i]) += gi.inv_mass * dr;
+    velocity_of(m[c.j]) -= gj.inv_mass * dr;
     const Vec3 torque_dir = c.normal.cross(dr);
-    w[c.i] -= gi.spin_gain * torque_dir;
-    w[c.j] -= gj.spin_gain * torque_dir;
+    spin_of(m[c.i]) -= gi.spin_gain * torque_dir;
+    spin_of(m[c.j]) -= gj.spin_gain * torque_dir;
+}
+
+// The grains' velocities and spins in the sweeps' layout (grain_motion.hpp), and back.
+void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion) {
+    motion.resize(grains.size());
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+        GrainMotion& m = motion[i];
+        velocity_of(m) = grains.velocity[i];
+        spin_of(m) = grains.spin[i];
+        m.unused[0] = m.unused[1] = 0.0;
+    }
+}
+
+void unpack_motion(const std::vector<GrainMotion>& motion, Grains& grains) {
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+        grains.velocity[i] = velocity_of(motion[i]);
+        grains.spin[i] = spin_of(motion[i]);
+    }
 }
 
 }  // namespace
@@ -191,33 +209,30 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
 }
 
 SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta, double dilation_rate,
-                                     double dt, double penetration_tolerance, bool track_overlap,
-                                     Grains& grains) {
+                                     double dt, double penetration_tolerance, bool track_overlap) {
     const int b = schedule_.begin(strip), e = schedule_.end(strip);
     const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
     // One instance per combination, so that the hot loop carries no work and
     // no branch for what the stopping rule does not use.
     if (record_changes_)
         return track_overlap ? sweep_rows<true, true>(first, stop, step, beta, dilation_rate, dt,
-                                                      penetration_tolerance, grains)
+                                                      penetration_tolerance)
                              : sweep_rows<true, false>(first, stop, step, beta, dilation_rate,
-                                                       dt, penetration_tolerance, grains);
+                                                       dt, penetration_tolerance);
     return track_overlap ? sweep_rows<false, true>(first, stop, step, beta, dilation_rate, dt,
-                                                   penetration_tolerance, grains)
+                                                   penetration_tolerance)
                          : sweep_rows<false, false>(first, stop, step, beta, dilation_rate, dt,
-                                                    penetration_tolerance, grains);
+                                                    penetration_tolerance);
 }
 
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums ContactSolver::sweep_rows(int first, int stop, int step, double beta,
                                                    double dilation_rate, double dt,
-                                                   double penetration_tolerance,
-                                                   Grains& grains) {
+                                                   double penetration_tolerance) {
     // Everything a row needs is read into locals before anything is stored,
     // and the sums live in registers: the compiler may then assume nothing
     // about aliasing between rows, grains and sums, and reloads nothing.
-    Vec3* const v = grains.velocity.data();
-    Vec3* const w = grains.spin.data();
+    GrainMotion* const m = motion_.data();
     const GrainLever* const lever = lever_.data();
     ContactRow* const rows = rows_.data();
     RowDirection* const cg = row_direction_.data();
@@ -239,14 +254,14 @@ SweepSums ContactSolver::sweep_rows(int first, int stop, int step, double beta,
             d.direction = move + d.change;
             impulse += move;
         }
-        const Vec3 u = relative_velocity(c, v, w, gi, gj, dilation_rate);
+        const Vec3 u = relative_velocity(c, m, gi, gj, dilation_rate);
         if constexpr (kTrackOverlap)
             max_violation =
                 std::max(max_violation, excess_overlap(c, u.dot(n), dt, penetration_tolerance));
         const Vec3 r_new = c.law.update(impulse, u, n, c.gap_rate);
         const Vec3 dr = r_new - impulse;
         c.impulse = r_new;
-        apply_impulse(c, dr, v, w, gi, gj);
+        apply_impulse(c, dr, m, gi, gj);
         if constexpr (kConjugate) {
             cg[k].change = dr;
             change_norm2 += dr.squaredNorm();
@@ -267,13 +282,11 @@ SweepSums ContactSolver::sweep_rows(int first, int stop, int step, double beta,
 }
 
 double ContactSolver::verify_strip(int strip, double dilation_rate, double dt,
-                                   double penetration_tolerance, const Grains& grains) const {
-    const Vec3* v = grains.velocity.data();
-    const Vec3* w = grains.spin.data();
+                                   double penetration_tolerance) const {
     double worst = 0.0;
     for (int k = schedule_.begin(strip); k < schedule_.end(strip); ++k) {
         const ContactRow& c = rows_[k];
-        const Vec3 u = relative_velocity(c, v, w, lever_[c.i], lever_[c.j], dilation_rate);
+        const Vec3 u = relative_velocity(c, motion_.data(), lever_[c.i], lever_[c.j], dilation_rate);
         worst = std::max(worst, excess_overlap(c, u.dot(c.normal), dt, penetration_tolerance));
     }
     return worst;
@@ -294,19 +307,20 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         cell.Ly_rate += dt * (kinetic_yy / cell.Ly - barostat.target_pressure * area) / barostat.mass;
         box_gain = 1.0 / (cell.Ly * barostat.mass);
     }
-    // Warm start: apply last step's impulses before sweeping.
-    double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
-    for (const ContactRow& c : rows_) {
-        if (c.impulse.isZero(0.0)) continue;
-        apply_impulse(c, c.impulse, grains.velocity.data(), grains.spin.data(), lever_[c.i],
-                      lever_[c.j]);
-        cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
-        syy += c.impulse.y() * c.branch_y;
-    }
     SolveStats stats;
     if (rows_.empty()) {
         stats.converged = true;
         return stats;
+    }
+    // From here to the end of the sweeps the grains move in motion_.
+    pack_motion(grains, motion_);
+    // Warm start: apply last step's impulses before sweeping.
+    double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
+    for (const ContactRow& c : rows_) {
+        if (c.impulse.isZero(0.0)) continue;
+        apply_impulse(c, c.impulse, motion_.data(), lever_[c.i], lever_[c.j]);
+        cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
+        syy += c.impulse.y() * c.branch_y;
     }
     const int strips = schedule_.strips;
     const int parities = schedule_.parities();
@@ -324,12 +338,8 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     if (record_changes_) {
         if (use_blocks_) blocks_.reset_directions();
         else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
-        const std::size_t components = 3 * grains.size();
-        velocity_direction_.assign(components, 0.0);
-        spin_direction_.assign(components, 0.0);
-        velocity_start_.assign(grains.velocity.data()->data(),
-                               grains.velocity.data()->data() + components);
-        spin_start_.assign(grains.spin.data()->data(), grains.spin.data()->data() + components);
+        motion_direction_.assign(motion_.size(), GrainMotion{});
+        motion_start_ = motion_;
     }
     // The sweeps, run by thread `me` of `team`. Every thread keeps its own
     // copy of the box velocity and of the sums, and updates them from the
@@ -374,25 +384,18 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                 }
                 // Component by component over flat arrays that do not
                 // alias, so that the loop vectorises (without the `simd` the
-                // compiler kept it scalar: ~10 % of a step, perf, 0.5).
-                double* const __restrict v = grains.velocity.data()->data();
-                double* const __restrict w = grains.spin.data()->data();
-                double* const __restrict pv = velocity_direction_.data();
-                double* const __restrict pw = spin_direction_.data();
-                double* const __restrict v0 = velocity_start_.data();
-                double* const __restrict w0 = spin_start_.data();
-                const int components = static_cast<int>(3 * grains.size());
-                const auto [first, last] = share(components, me, team);
+                // compiler kept it scalar: ~10 % of a step, perf, 0.5); the
+                // unused doubles of each entry are zero and stay zero.
+                double* const __restrict m = reinterpret_cast<double*>(motion_.data());
+                double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
+                double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
+                const auto [first, last] = share(static_cast<int>(motion_.size()), me, team);
 #pragma omp simd
-                for (int d = first; d < last; ++d) {
-                    const double move_v = beta * pv[d];
-                    const double move_w = beta * pw[d];
-                    pv[d] = move_v + (v[d] - v0[d]);
-                    pw[d] = move_w + (w[d] - w0[d]);
-                    v[d] += move_v;
-                    w[d] += move_w;
-                    v0[d] = v[d];
-                    w0[d] = w[d];
+                for (int d = kMotionStride * first; d < kMotionStride * last; ++d) {
+                    const double move = beta * p[d];
+                    p[d] = move + (m[d] - m0[d]);
+                    m[d] += move;
+                    m0[d] = m[d];
                 }
                 barrier.arrive_and_wait();
                 const double move_box = beta * box_direction;
@@ -413,9 +416,9 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                         use_blocks_
                             ? blocks_.sweep(strip, forward, record_changes_, track_overlap,
                                             {beta, dilation_rate, dt, stop.penetration_tolerance},
-                                            grains)
+                                            motion_.data())
                             : sweep_strip(strip, forward, beta, dilation_rate, dt,
-                                          stop.penetration_tolerance, track_overlap, grains);
+                                          stop.penetration_tolerance, track_overlap);
                 }
                 barrier.arrive_and_wait();
                 double d_syy = 0.0;
@@ -446,7 +449,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                     const auto [first, last] = share(strips, me, team);
                     for (int strip = first; strip < last; ++strip)
                         strip_check_[strip] = verify_strip(strip, dilation_rate, dt,
-                                                           stop.penetration_tolerance, grains);
+                                                           stop.penetration_tolerance);
                     barrier.arrive_and_wait();
                     double worst = 0.0;
                     for (int strip = 0; strip < strips; ++strip)
@@ -479,15 +482,17 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         sweeps(0, 1, alone);
     }
     if (use_blocks_) blocks_.store_impulses(rows_);
+    unpack_motion(motion_, grains);
     return stats;
 }
 
 double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains& grains) const {
     const double dilation_rate = cell.Ly_rate / cell.Ly;
+    std::vector<GrainMotion> motion;
+    pack_motion(grains, motion);
     double largest_change = 0.0, largest_impulse = 0.0;
     for (const ContactRow& c : rows_) {
-        const Vec3 u = relative_velocity(c, grains.velocity.data(), grains.spin.data(),
-                                         lever_[c.i], lever_[c.j], dilation_rate);
+        const Vec3 u = relative_velocity(c, motion.data(), lever_[c.i], lever_[c.j], dilation_rate);
         const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
         largest_change = std::max(largest_change, (r - c.impulse).norm());
         largest_impulse = std::max(largest_impulse, c.impulse.norm());

@@ -140,14 +140,14 @@ void RowBlocks::store_impulses(std::vector<ContactRow>& rows) const {
 void RowBlocks::reset_directions() { directions_.assign(blocks_.size(), BlockDirection{}); }
 
 SweepSums RowBlocks::sweep(int strip, bool forward, bool conjugate, bool track_overlap,
-                           const SweepInputs& in, Grains& grains) {
+                           const SweepInputs& in, GrainMotion* motion) {
     const int b = strip_block_begin_[strip], e = strip_block_begin_[strip + 1];
     const int first = forward ? b : e - 1, stop = forward ? e : b - 1, step = forward ? 1 : -1;
     if (conjugate)
-        return track_overlap ? sweep_blocks<true, true>(first, stop, step, in, grains)
-                             : sweep_blocks<true, false>(first, stop, step, in, grains);
-    return track_overlap ? sweep_blocks<false, true>(first, stop, step, in, grains)
-                         : sweep_blocks<false, false>(first, stop, step, in, grains);
+        return track_overlap ? sweep_blocks<true, true>(first, stop, step, in, motion)
+                             : sweep_blocks<true, false>(first, stop, step, in, motion);
+    return track_overlap ? sweep_blocks<false, true>(first, stop, step, in, motion)
+                         : sweep_blocks<false, false>(first, stop, step, in, motion);
 }
 
 #if GRANULAR_ROW_BLOCKS
@@ -187,14 +187,17 @@ struct Lanes {
     static void to_array(V a, double* out) { _mm512_storeu_pd(out, a); }
 };
 
-// Eight grain vectors into lanes. Each is read as its (x, y) pair and its z,
-// the same pieces the scatter below writes, so a load that follows a store
-// of the same grain is served from the store buffer. The pairs of the even
-// lanes go to one register and those of the odd lanes to another; unpacking
-// them within 128-bit lanes puts x0..x7 and y0..y7 in order.
-inline void gather_lanes(const Vec3* a, const int32_t* idx, __m512d& x, __m512d& y, __m512d& z) {
+// Eight grain vectors into lanes: the three doubles at `offset` in the
+// motion entries of the grains `idx` (grain_motion.hpp). Each is read as its
+// (x, y) pair and its z, the same pieces the scatter below writes, so a load
+// that follows a store of the same grain is served from the store buffer.
+// The pairs of the even lanes go to one register and those of the odd lanes
+// to another; unpacking them within 128-bit lanes puts x0..x7 and y0..y7 in
+// order.
+inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m512d& x,
+                         __m512d& y, __m512d& z) {
     const double* p[8];
-    for (int l = 0; l < 8; ++l) p[l] = a[idx[l]].data();
+    for (int l = 0; l < 8; ++l) p[l] = reinterpret_cast<const double*>(a + idx[l]) + offset;
     __m512d even = _mm512_castpd128_pd512(_mm_loadu_pd(p[0]));
     even = _mm512_insertf64x2(even, _mm_loadu_pd(p[2]), 1);
     even = _mm512_insertf64x2(even, _mm_loadu_pd(p[4]), 2);
@@ -209,8 +212,8 @@ inline void gather_lanes(const Vec3* a, const int32_t* idx, __m512d& x, __m512d&
 }
 
 // The first `lanes` lanes back into the grain vectors.
-inline void scatter_lanes(Vec3* a, const int32_t* idx, __m512d x, __m512d y, __m512d z,
-                          int lanes) {
+inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m512d x, __m512d y,
+                          __m512d z, int lanes) {
     const __m512d even = _mm512_unpacklo_pd(x, y);  // (x0 y0) (x2 y2) (x4 y4) (x6 y6)
     const __m512d odd = _mm512_unpackhi_pd(x, y);   // (x1 y1) (x3 y3) ...
     const __m128d xy[8] = {_mm512_castpd512_pd128(even),     _mm512_castpd512_pd128(odd),
@@ -220,7 +223,7 @@ inline void scatter_lanes(Vec3* a, const int32_t* idx, __m512d x, __m512d y, __m
     const __m128d zz[4] = {_mm512_castpd512_pd128(z), _mm512_extractf64x2_pd(z, 1),
                            _mm512_extractf64x2_pd(z, 2), _mm512_extractf64x2_pd(z, 3)};
     for (int l = 0; l < lanes; ++l) {
-        double* p = a[idx[l]].data();
+        double* p = reinterpret_cast<double*>(a + idx[l]) + offset;
         _mm_storeu_pd(p, xy[l]);
         if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
         else _mm_storeh_pd(p + 2, zz[l / 2]);
@@ -251,11 +254,12 @@ struct Lanes {
 };
 
 // Four grain vectors into lanes, read as (x, y) pair and z (see the scatter).
-inline void gather_lanes(const Vec3* a, const int32_t* idx, __m256d& x, __m256d& y, __m256d& z) {
-    const double* p0 = a[idx[0]].data();
-    const double* p1 = a[idx[1]].data();
-    const double* p2 = a[idx[2]].data();
-    const double* p3 = a[idx[3]].data();
+inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m256d& x,
+                         __m256d& y, __m256d& z) {
+    const double* p0 = reinterpret_cast<const double*>(a + idx[0]) + offset;
+    const double* p1 = reinterpret_cast<const double*>(a + idx[1]) + offset;
+    const double* p2 = reinterpret_cast<const double*>(a + idx[2]) + offset;
+    const double* p3 = reinterpret_cast<const double*>(a + idx[3]) + offset;
     const __m256d xy02 =
         _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
     const __m256d xy13 =
@@ -265,15 +269,15 @@ inline void gather_lanes(const Vec3* a, const int32_t* idx, __m256d& x, __m256d&
     z = _mm256_set_pd(p3[2], p2[2], p1[2], p0[2]);
 }
 
-inline void scatter_lanes(Vec3* a, const int32_t* idx, __m256d x, __m256d y, __m256d z,
-                          int lanes) {
+inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m256d x, __m256d y,
+                          __m256d z, int lanes) {
     const __m256d xy02 = _mm256_unpacklo_pd(x, y);  // x0 y0 x2 y2
     const __m256d xy13 = _mm256_unpackhi_pd(x, y);  // x1 y1 x3 y3
     const __m128d xy[4] = {_mm256_castpd256_pd128(xy02), _mm256_castpd256_pd128(xy13),
                            _mm256_extractf128_pd(xy02, 1), _mm256_extractf128_pd(xy13, 1)};
     const __m128d zz[2] = {_mm256_castpd256_pd128(z), _mm256_extractf128_pd(z, 1)};
     for (int l = 0; l < lanes; ++l) {
-        double* p = a[idx[l]].data();
+        double* p = reinterpret_cast<double*>(a + idx[l]) + offset;
         _mm_storeu_pd(p, xy[l]);
         if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
         else _mm_storeh_pd(p + 2, zz[l / 2]);
@@ -319,13 +323,14 @@ inline V3 add(const V3& a, const V3& b) {
 inline V3 scale(const V3& a, V s) { return {L::mul(a.x, s), L::mul(a.y, s), L::mul(a.z, s)}; }
 inline V abs_sum(const V3& a) { return L::add(L::add(L::abs(a.x), L::abs(a.y)), L::abs(a.z)); }
 
-inline V3 gather(const Vec3* a, const int32_t* idx) {
+// Velocities (offset 0) or spins (kMotionSpin) of the grains `idx`.
+inline V3 gather(const GrainMotion* a, int offset, const int32_t* idx) {
     V3 r;
-    gather_lanes(a, idx, r.x, r.y, r.z);
+    gather_lanes(a, offset, idx, r.x, r.y, r.z);
     return r;
 }
-inline void scatter(Vec3* a, const int32_t* idx, const V3& v, int lanes) {
-    scatter_lanes(a, idx, v.x, v.y, v.z, lanes);
+inline void scatter(GrainMotion* a, int offset, const int32_t* idx, const V3& v, int lanes) {
+    scatter_lanes(a, offset, idx, v.x, v.y, v.z, lanes);
 }
 
 // Lanes added pairwise in a fixed order (the result must not depend on
@@ -354,20 +359,16 @@ static_assert(kBlockLanes % L::kWidth == 0, "a block is a whole number of vector
 // from the other core (2 and 4 measured the same, BENCHMARKS.md).
 constexpr int kPrefetchBlocks = 4;
 
-inline void prefetch_grains(const RowBlocks::Block& b, const Vec3* v, const Vec3* w) {
+inline void prefetch_grains(const RowBlocks::Block& b, const GrainMotion* m) {
     for (int l = 0; l < kBlockLanes; ++l) {
-        __builtin_prefetch(v + b.i[l], 1, 3);
-        __builtin_prefetch(v + b.j[l], 1, 3);
-        __builtin_prefetch(w + b.i[l], 1, 3);
-        __builtin_prefetch(w + b.j[l], 1, 3);
+        __builtin_prefetch(m + b.i[l], 1, 3);
+        __builtin_prefetch(m + b.j[l], 1, 3);
     }
 }
 
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInputs& in,
-                                  Grains& grains) {
-    Vec3* const v = grains.velocity.data();
-    Vec3* const w = grains.spin.data();
+                                  GrainMotion* motion) {
     const V beta = L::set1(in.beta);
     const V dilation = L::set1(in.dilation_rate);
     const V dt = L::set1(in.dt);
@@ -386,7 +387,7 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
         // request then overlaps the work on this block and the next
         // (BENCHMARKS.md, 0.6 section; it does not change a bit).
         const int ahead = k + kPrefetchBlocks * step;
-        if (step > 0 ? ahead < stop : ahead > stop) prefetch_grains(blocks_[ahead], v, w);
+        if (step > 0 ? ahead < stop : ahead > stop) prefetch_grains(blocks_[ahead], motion);
         // A block is one register wide (AVX-512) or two (AVX2). Its rows
         // touch distinct grains, so the parts may go in either order; they
         // go in lane order in both sweep directions.
@@ -402,8 +403,9 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
                        add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
                 impulse = add(impulse, move);
             }
-            const V3 vi = gather(v, b.i + o), vj = gather(v, b.j + o);
-            const V3 wi = gather(w, b.i + o), wj = gather(w, b.j + o);
+            const V3 vi = gather(motion, 0, b.i + o), vj = gather(motion, 0, b.j + o);
+            const V3 wi = gather(motion, kMotionSpin, b.i + o);
+            const V3 wj = gather(motion, kMotionSpin, b.j + o);
             const V branch_y = L::load(b.branch_y + o);
             // Relative velocity of the contact points (as relative_velocity()).
             V3 u = sub(vi, vj);
@@ -441,10 +443,12 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
             store3(b.rx + o, b.ry + o, b.rz + o, r_new);
             // Equal and opposite on the two grains (apply_impulse()).
             const V3 torque_dir = cross(n, dr);
-            scatter(v, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr), lanes);
-            scatter(v, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr), lanes);
-            scatter(w, b.i + o, sub_scaled(wi, L::load(b.spin_gain_i + o), torque_dir), lanes);
-            scatter(w, b.j + o, sub_scaled(wj, L::load(b.spin_gain_j + o), torque_dir), lanes);
+            scatter(motion, 0, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr), lanes);
+            scatter(motion, 0, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr), lanes);
+            scatter(motion, kMotionSpin, b.i + o,
+                    sub_scaled(wi, L::load(b.spin_gain_i + o), torque_dir), lanes);
+            scatter(motion, kMotionSpin, b.j + o,
+                    sub_scaled(wj, L::load(b.spin_gain_j + o), torque_dir), lanes);
             if constexpr (kConjugate) {
                 store3(d->cx + o, d->cy + o, d->cz + o, dr);
                 change_norm2 = L::add(change_norm2, dot(dr, dr));
@@ -472,7 +476,7 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
 #else
 
 template <bool kConjugate, bool kTrackOverlap>
-SweepSums RowBlocks::sweep_blocks(int, int, int, const SweepInputs&, Grains&) {
+SweepSums RowBlocks::sweep_blocks(int, int, int, const SweepInputs&, GrainMotion*) {
     throw std::logic_error("RowBlocks::sweep: this build has no vector kernel (AVX-512, or AVX2 and FMA)");
 }
 

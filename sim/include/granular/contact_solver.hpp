@@ -14,6 +14,7 @@
 //    contribution vanishes, so the solution is that of the fully sequential
 //    sweep.
 #include "granular/contact_law.hpp"
+#include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/neighbor_search.hpp"
 #include "granular/row_blocks.hpp"
@@ -154,14 +155,14 @@ public:
 
 private:
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
-                          double penetration_tolerance, bool track_overlap, Grains& grains);
+                          double penetration_tolerance, bool track_overlap);
     // The rows first, first + step, ... up to stop (exclusive) of one strip.
     template <bool kConjugate, bool kTrackOverlap>
     SweepSums sweep_rows(int first, int stop, int step, double beta, double dilation_rate,
-                         double dt, double penetration_tolerance, Grains& grains);
+                         double dt, double penetration_tolerance);
     // Largest excess overlap of a strip's rows on the current velocities.
-    double verify_strip(int strip, double dilation_rate, double dt, double penetration_tolerance,
-                        const Grains& grains) const;
+    double verify_strip(int strip, double dilation_rate, double dt,
+                        double penetration_tolerance) const;
     void prepare_grain_data(const Grains& grains);
     // The rows of the pairs [first_pair, last_pair), in pair order, with
     // their strips and grains (a chunk of build()).
@@ -194,9 +195,10 @@ private:
         Vec3 direction, change;
     };
     std::vector<RowDirection> row_direction_;
-    // ... and per grain component (3 per grain): the direction's image in
-    // the velocities and spins, and those at the start of the last sweep.
-    std::vector<double> velocity_direction_, spin_direction_, velocity_start_, spin_start_;
+    // The grains' velocities and spins during solve() (grain_motion.hpp);
+    // for the conjugate gradient also the direction's image in them, and
+    // their values at the start of the last sweep, in the same layout.
+    std::vector<GrainMotion> motion_, motion_direction_, motion_start_;
     bool record_changes_ = false;
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.

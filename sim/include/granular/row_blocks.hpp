@@ -18,6 +18,7 @@
 // block), so a field is one vector load; the grains' velocities and spins
 // are gathered from and scattered back to the grain arrays.
 #include "granular/contact_law.hpp"
+#include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/sweep_schedule.hpp"
 #include "granular/vec3.hpp"
@@ -74,7 +75,7 @@ public:
 
     // One sweep over the blocks of a strip, forward or backward.
     SweepSums sweep(int strip, bool forward, bool conjugate, bool track_overlap,
-                    const SweepInputs& in, Grains& grains);
+                    const SweepInputs& in, GrainMotion* motion);
 
     int blocks() const { return static_cast<int>(block_lanes_.size()); }
     // Block b holds the rows first_row(b) ... first_row(b) + lanes(b) - 1 of
@@ -103,7 +104,7 @@ public:
 
 private:
     template <bool kConjugate, bool kTrackOverlap>
-    SweepSums sweep_blocks(int first, int stop, int step, const SweepInputs& in, Grains& grains);
+    SweepSums sweep_blocks(int first, int stop, int step, const SweepInputs& in, GrainMotion* motion);
 
     std::vector<Block> blocks_;
     std::vector<BlockDirection> directions_;

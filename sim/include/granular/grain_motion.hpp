@@ -1,0 +1,38 @@
+#pragma once
+// A grain's velocity and spin side by side in one cache line: the layout the
+// Gauss–Seidel sweeps work on.
+//
+// The grains keep velocity and spin in two arrays of three doubles, so one
+// row update touches a grain's data in two to four cache lines (a 24-byte
+// entry straddles two lines a quarter of the time). With two threads, a
+// grain on the boundary between their strips moves between the cores after
+// every half-sweep, and each of those lines moves with it. ContactSolver::solve
+// therefore packs velocity and spin into one aligned 64-byte entry per grain
+// before the sweeps and unpacks them after: the same numbers, in one line.
+#include "granular/vec3.hpp"
+
+#include <vector>
+
+namespace granular {
+
+struct alignas(64) GrainMotion {
+    double v[3];
+    double w[3];
+    double unused[2];  // zero: the conjugate-gradient move sweeps all eight
+};
+static_assert(sizeof(GrainMotion) == 64, "one grain, one cache line");
+
+// Doubles per grain in a flat view of a GrainMotion array, and where v and w start.
+inline constexpr int kMotionStride = 8;
+inline constexpr int kMotionSpin = 3;
+
+inline Eigen::Map<Vec3> velocity_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.v); }
+inline Eigen::Map<Vec3> spin_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.w); }
+inline Eigen::Map<const Vec3> velocity_of(const GrainMotion& m) {
+    return Eigen::Map<const Vec3>(m.v);
+}
+inline Eigen::Map<const Vec3> spin_of(const GrainMotion& m) {
+    return Eigen::Map<const Vec3>(m.w);
+}
+
+}  // namespace granular
