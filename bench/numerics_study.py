@@ -251,6 +251,12 @@ def study():
     # "0.8.0", whose numerics at 5e-4 are 0.7.1's: its dt rule, reverted,
     # changed dt only from I = 5e-3 on).
     runs += [("I0.0005_s11_v080_default", 5e-4, [], "I0.0005_strict")]
+    # ... and is the default's remaining -1.5 sigma at I = 5e-3 its
+    # tolerance? Half of it (5e-4) for the two newest strict seeds.
+    for s in (14, 15):
+        runs += [(f"I0.005_s{s}_tol5e-4", 5e-3,
+                  ["numerics.tolerance_strain_step=5e-4", f"grains.seed={s}"],
+                  f"I0.005_s{s}_strict")]
     for s in (14, 15):
         runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
                   STRICT_DRIVE_5E3)]
