@@ -197,7 +197,7 @@ struct Lanes {
 inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m512d& x,
                          __m512d& y, __m512d& z) {
     const double* p[8];
-    for (int l = 0; l < 8; ++l) p[l] = reinterpret_cast<const double*>(a + idx[l]) + offset;
+    for (int l = 0; l < 8; ++l) p[l] = components(a, idx[l], offset);
     __m512d even = _mm512_castpd128_pd512(_mm_loadu_pd(p[0]));
     even = _mm512_insertf64x2(even, _mm_loadu_pd(p[2]), 1);
     even = _mm512_insertf64x2(even, _mm_loadu_pd(p[4]), 2);
@@ -223,7 +223,7 @@ inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m512
     const __m128d zz[4] = {_mm512_castpd512_pd128(z), _mm512_extractf64x2_pd(z, 1),
                            _mm512_extractf64x2_pd(z, 2), _mm512_extractf64x2_pd(z, 3)};
     for (int l = 0; l < lanes; ++l) {
-        double* p = reinterpret_cast<double*>(a + idx[l]) + offset;
+        double* p = components(a, idx[l], offset);
         _mm_storeu_pd(p, xy[l]);
         if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
         else _mm_storeh_pd(p + 2, zz[l / 2]);
@@ -256,10 +256,10 @@ struct Lanes {
 // Four grain vectors into lanes, read as (x, y) pair and z (see the scatter).
 inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m256d& x,
                          __m256d& y, __m256d& z) {
-    const double* p0 = reinterpret_cast<const double*>(a + idx[0]) + offset;
-    const double* p1 = reinterpret_cast<const double*>(a + idx[1]) + offset;
-    const double* p2 = reinterpret_cast<const double*>(a + idx[2]) + offset;
-    const double* p3 = reinterpret_cast<const double*>(a + idx[3]) + offset;
+    const double* p0 = components(a, idx[0], offset);
+    const double* p1 = components(a, idx[1], offset);
+    const double* p2 = components(a, idx[2], offset);
+    const double* p3 = components(a, idx[3], offset);
     const __m256d xy02 =
         _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
     const __m256d xy13 =
@@ -277,7 +277,7 @@ inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m256
                            _mm256_extractf128_pd(xy02, 1), _mm256_extractf128_pd(xy13, 1)};
     const __m128d zz[2] = {_mm256_castpd256_pd128(z), _mm256_extractf128_pd(z, 1)};
     for (int l = 0; l < lanes; ++l) {
-        double* p = reinterpret_cast<double*>(a + idx[l]) + offset;
+        double* p = components(a, idx[l], offset);
         _mm_storeu_pd(p, xy[l]);
         if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
         else _mm_storeh_pd(p + 2, zz[l / 2]);

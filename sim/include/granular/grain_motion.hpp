@@ -11,8 +11,6 @@
 // before the sweeps and unpacks them after: the same numbers, in one line.
 #include "granular/vec3.hpp"
 
-#include <vector>
-
 namespace granular {
 
 struct alignas(64) GrainMotion {
@@ -25,6 +23,14 @@ static_assert(sizeof(GrainMotion) == 64, "one grain, one cache line");
 // Doubles per grain in a flat view of a GrainMotion array, and where v and w start.
 inline constexpr int kMotionStride = 8;
 inline constexpr int kMotionSpin = 3;
+
+// The three doubles at `offset` (0: velocity, kMotionSpin: spin) of grain g.
+inline double* components(GrainMotion* a, int g, int offset) {
+    return reinterpret_cast<double*>(a + g) + offset;
+}
+inline const double* components(const GrainMotion* a, int g, int offset) {
+    return reinterpret_cast<const double*>(a + g) + offset;
+}
 
 inline Eigen::Map<Vec3> velocity_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.v); }
 inline Eigen::Map<Vec3> spin_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.w); }

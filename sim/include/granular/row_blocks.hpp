@@ -16,7 +16,8 @@
 //
 // The block stores each field as eight lanes (structure of arrays inside the
 // block), so a field is one vector load; the grains' velocities and spins
-// are gathered from and scattered back to the grain arrays.
+// are gathered from and scattered back to their motion entries
+// (grain_motion.hpp).
 #include "granular/contact_law.hpp"
 #include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
