@@ -50,10 +50,13 @@ inline void apply_impulse(const ContactRow& c, const Vec3& dr, GrainMotion* m, c
     spin_of(m[c.j]) -= gj.spin_gain * torque_dir;
 }
 
-// The grains' velocities and spins in the sweeps' layout (grain_motion.hpp), and back.
-void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion) {
-    motion.resize(grains.size());
-    for (std::size_t i = 0; i < grains.size(); ++i) {
+// The grains' velocities and spins in the sweeps' layout (grain_motion.hpp),
+// and back, on `threads` threads.
+void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion, int threads = 1) {
+    const int n = static_cast<int>(grains.size());
+    motion.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int i = 0; i < n; ++i) {
         GrainMotion& m = motion[i];
         velocity_of(m) = grains.velocity[i];
         spin_of(m) = grains.spin[i];
@@ -61,8 +64,10 @@ void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion) {
     }
 }
 
-void unpack_motion(const std::vector<GrainMotion>& motion, Grains& grains) {
-    for (std::size_t i = 0; i < grains.size(); ++i) {
+void unpack_motion(const std::vector<GrainMotion>& motion, Grains& grains, int threads = 1) {
+    const int n = static_cast<int>(grains.size());
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int i = 0; i < n; ++i) {
         grains.velocity[i] = velocity_of(motion[i]);
         grains.spin[i] = spin_of(motion[i]);
     }
@@ -313,7 +318,8 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         return stats;
     }
     // From here to the end of the sweeps the grains move in motion_.
-    pack_motion(grains, motion_);
+    const int grain_threads = grain_team(threads_, static_cast<int>(grains.size()));
+    pack_motion(grains, motion_, grain_threads);
     // Warm start: apply last step's impulses before sweeping.
     double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
@@ -482,7 +488,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         sweeps(0, 1, alone);
     }
     if (use_blocks_) blocks_.store_impulses(rows_);
-    unpack_motion(motion_, grains);
+    unpack_motion(motion_, grains, grain_threads);
     return stats;
 }
 

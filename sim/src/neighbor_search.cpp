@@ -60,7 +60,7 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
     // Grains i in one contiguous chunk per thread. A chunk's pairs all have
     // their i in it, so the chunks' sorted lists, put one after the other in
     // thread order, are the sorted list of one pass (bit for bit).
-    const int team = threads_ > 1 && n_grains >= min_grains_per_thread_ * threads_ ? threads_ : 1;
+    const int team = grain_team(threads_, n_grains, min_grains_per_thread_);
     if (team == 1) {
         collect_pairs(cell, position, radius, gap_cutoff, 0, n_grains, out);
         return;

@@ -1,6 +1,7 @@
 #include "granular/simulation.hpp"
 
 #include "granular/preparation.hpp"
+#include "granular/thread_share.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -197,11 +198,20 @@ StepReport Simulation::step(const StepControl& control) {
     report.candidates = static_cast<int>(solver_.rows().size());
     report.contacts = solver_.active_contacts();
     report.max_overlap = solver_.max_overlap();
-    if (control.measure_stress) {
-        const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
-        report.stress = stress_tensor(solver_, grains_, cell_, dt_, stream);
+    // The stress and the warm-start list read the same rows and write
+    // nothing the other reads: with two threads they are made side by side.
+    const int team = grain_team(solver_.threads(), static_cast<int>(grains_.size()));
+#pragma omp parallel sections num_threads(team) if (team > 1)
+    {
+#pragma omp section
+        if (control.measure_stress) {
+            const std::vector<double> stream =
+                layer_mean_vx(grains_, cell_, config_.output.layers);
+            report.stress = stress_tensor(solver_, grains_, cell_, dt_, stream);
+        }
+#pragma omp section
+        solver_.export_warm_start(warm_);
     }
-    solver_.export_warm_start(warm_);
 
     // Positions: explicit update with the new velocities (Moreau–Jean with
     // theta = 1); y follows the box affinely.
@@ -209,7 +219,9 @@ StepReport Simulation::step(const StepControl& control) {
     const double Ly_old = cell_.Ly;
     const double Ly_new = Ly_old + dt_ * cell_.Ly_rate;
     const double stretch = Ly_new / Ly_old;
-    for (std::size_t i = 0; i < grains_.size(); ++i) {
+    const int n = static_cast<int>(grains_.size());
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    for (int i = 0; i < n; ++i) {
         Vec3& x = grains_.position[i];
         x += dt_ * grains_.velocity[i];
         x.y() *= stretch;
@@ -217,9 +229,9 @@ StepReport Simulation::step(const StepControl& control) {
     cell_.Ly = Ly_new;
     const int offset_wraps = cell_.advance_offset(dt_);
     std::vector<WrapCount> wraps(grains_.size());
-    for (std::size_t i = 0; i < grains_.size(); ++i)
-        wraps[i] = cell_.wrap(grains_.position[i], grains_.velocity[i]);
-    verlet_.advance(cell_before, grains_, dt_, Ly_new);
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    for (int i = 0; i < n; ++i) wraps[i] = cell_.wrap(grains_.position[i], grains_.velocity[i]);
+    verlet_.advance(cell_before, grains_, dt_, Ly_new, team);
     relabel(warm_, wraps, offset_wraps);
     report.other_seconds = seconds_since(t_other);
 
@@ -270,7 +282,7 @@ bool Simulation::advance() {
     ++acc_steps_;
     if (strain_ > config_.transient_strain()) {
         const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
-        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_);
+        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_, solver_.threads());
     }
     if (strain_ + 1e-12 >= next_sample_strain_) {
         finish_sample();

@@ -31,7 +31,7 @@ const std::vector<CandidatePair>& VerletList::candidates(const ShearedCell& cell
 }
 
 void VerletList::advance(const ShearedCell& cell_before, const Grains& grains, double dt,
-                         double Ly_after) {
+                         double Ly_after, int threads) {
     if (cutoff_ < 0.0 || drift_.size() != grains.size()) return;
     // The velocities are those the positions moved with (after wrapping, a
     // grain's v_x and y have changed together, so its drift has not). The
@@ -40,12 +40,16 @@ void VerletList::advance(const ShearedCell& cell_before, const Grains& grains, d
     // within the margin is below the reach.
     const double G = cell_before.v_shear / cell_before.Ly;
     const double y_mid = 0.5 * Ly_after;
-    for (std::size_t i = 0; i < grains.size(); ++i) {
+    const int n = static_cast<int>(grains.size());
+    double largest = max_drift_;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : largest) if (threads > 1)
+    for (int i = 0; i < n; ++i) {
         Vec3 d = grains.velocity[i];
         d.x() -= G * (grains.position[i].y() - y_mid);
         drift_[i] += dt * d;
-        max_drift_ = std::max(max_drift_, drift_[i].norm());
+        largest = std::max(largest, drift_[i].norm());
     }
+    max_drift_ = largest;
     strain_ += std::abs(G) * dt;
     Ly_now_ = Ly_after;
 }

@@ -3,6 +3,7 @@
 // periodic x/z faces and across the Lees–Edwards boundary in y (where the
 // neighbouring row of cells is displaced by the shear offset).
 #include "granular/sheared_cell.hpp"
+#include "granular/thread_share.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -39,7 +40,7 @@ private:
     std::vector<std::vector<CandidatePair>> chunk_pairs_;  // one per thread
     int n_[3] = {0, 0, 0};
     int threads_ = 1;
-    int min_grains_per_thread_ = 256;
+    int min_grains_per_thread_ = kMinGrainsPerThread;
 };
 
 }  // namespace granular

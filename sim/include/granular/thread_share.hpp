@@ -14,4 +14,14 @@ inline std::pair<int, int> share(int count, int me, int team) {
     return {first, first + base + (me < extra ? 1 : 0)};
 }
 
+// Per-grain loops outside the sweep (the neighbour search, the layer
+// profile, the position update) run on one thread below this many grains per
+// thread: starting the team would cost more than the split saves.
+constexpr int kMinGrainsPerThread = 256;
+
+// Threads for a per-grain loop over `grains` grains with up to `threads`.
+inline int grain_team(int threads, int grains, int min_grains_per_thread = kMinGrainsPerThread) {
+    return threads > 1 && grains >= min_grains_per_thread * threads ? threads : 1;
+}
+
 }  // namespace granular

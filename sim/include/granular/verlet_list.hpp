@@ -30,9 +30,11 @@ public:
                                                  double margin, double cutoff, double r_max);
 
     // After the positions have moved by dt * velocity (and y by the box
-    // stretch): accumulate the displacement the bound above needs.
+    // stretch): accumulate the displacement the bound above needs, on
+    // `threads` threads (each grain's sum and the largest drift are the same
+    // for any count).
     void advance(const ShearedCell& cell_before, const Grains& grains, double dt,
-                 double Ly_after);
+                 double Ly_after, int threads = 1);
 
     // Threads for the neighbour search of a rebuild (same list for any count).
     void set_threads(int threads) { search_.set_threads(threads); }
