@@ -17,14 +17,26 @@
 // old variant's wall time per unit strain to each variant's at the same
 // thread count, all measured in this one run (the machine is shared: compare
 // ratios). GRANULAR_BENCH_CANDIDATE adds a variant of one's own.
+//
+// Two threads can go no faster than their slower core allows (each sweeps
+// its own strips between barriers), and on a shared host one core may be
+// slower than the other for minutes at a time. After the table, the
+// default numerics run on one thread pinned to each processor, both at
+// once, and each core's wall seconds per unit strain are printed.
 #include "granular/config.hpp"
 #include "granular/simulation.hpp"
 #include "granular/thread_policy.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace granular;
@@ -35,7 +47,10 @@ namespace {
 std::string base_config(int n) {
     return "[grains]\ncount = " + std::to_string(n) +
            "\nradius_min = 1.0\nradius_max = 1.3\nseed = 1\n[contact]\nfriction = 0.2\n"
-           "[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 1000\ntransient = 0\n";
+           "[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = 1000\ntransient = 0\n"
+           // The config's default of 40 layers needs 320 grains (one layer per 8).
+           "[output]\nlayers = " +
+           std::to_string(std::clamp(n / 8, 1, 40)) + "\n";
 }
 
 // The numerics of simulator 0.2, as overrides of this binary's keys.
@@ -90,10 +105,49 @@ Measurement measure(const std::string& text, std::vector<std::string> overrides,
     return m;
 }
 
+// The default numerics on one thread, pinned to each of the first two
+// processors, run side by side: wall seconds per unit strain of each.
+std::string core_balance(const std::string& text, const Grains& grains, const ShearedCell& cell,
+                        int warm_steps, int steps) {
+    if (std::thread::hardware_concurrency() < 2) return "";
+    double wall[2] = {0.0, 0.0};
+    bool pinned[2] = {false, false};
+    std::vector<std::thread> runs;
+    for (int cpu = 0; cpu < 2; ++cpu)
+        runs.emplace_back([&, cpu] {
+            cpu_set_t set;
+            CPU_ZERO(&set);
+            CPU_SET(cpu, &set);
+            pinned[cpu] = pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+            wall[cpu] = measure(text, {}, 1, grains, cell, warm_steps, steps).wall_per_strain;
+        });
+    for (std::thread& t : runs) t.join();
+    if (!pinned[0] || !pinned[1]) return "core balance: could not pin a thread to processors 0 and 1\n";
+    const double slow = std::max(wall[0], wall[1]), fast = std::min(wall[0], wall[1]);
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "core balance (N = %zu, default numerics, one thread pinned to each "
+                  "processor, side by side): processor 0 %.2f, processor 1 %.2f wall s per "
+                  "unit strain; the slower is %.0f %% slower\n",
+                  grains.size(), wall[0], wall[1], 100.0 * (slow / fast - 1.0));
+    return line;
+}
+
 }  // namespace
+
+int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
     granular::reexec_with_spinning_threads(argv);  // the 2-thread variants
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "granular-bench: %s\n", e.what());
+        return 2;
+    }
+}
+
+int run(int argc, char** argv) {
     std::vector<int> sizes;
     for (int a = 1; a < argc; ++a) {
         char* end = nullptr;
@@ -124,6 +178,7 @@ int main(int argc, char** argv) {
         if (!rest.empty()) candidate_overrides.push_back(rest);
     }
 
+    std::string balance;  // printed after the table
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
                 "CPU s | sweeps/step | rows/step | strips | rows in partial blocks | list rebuilds/step | "
                 "wall s per unit strain | old / this |\n"
@@ -170,6 +225,11 @@ int main(int argc, char** argv) {
             }
             std::fflush(stdout);
         }
+        if (n == sizes.front()) {
+            std::fprintf(stderr, "bench: N = %d, one thread on each processor ...\n", n);
+            balance = core_balance(text, grains, cell, warm_steps, steps);
+        }
     }
+    if (!balance.empty()) std::printf("\n%s", balance.c_str());
     return 0;
 }
