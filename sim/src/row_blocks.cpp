@@ -187,47 +187,58 @@ struct Lanes {
     static void to_array(V a, double* out) { _mm512_storeu_pd(out, a); }
 };
 
-// Eight grain vectors into lanes: the three doubles at `offset` in the
-// motion entries of the grains `idx` (grain_motion.hpp). Each is read as its
-// (x, y) pair and its z, the same pieces the scatter below writes, so a load
-// that follows a store of the same grain is served from the store buffer.
-// The pairs of the even lanes go to one register and those of the odd lanes
-// to another; unpacking them within 128-bit lanes puts x0..x7 and y0..y7 in
-// order.
-inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m512d& x,
-                         __m512d& y, __m512d& z) {
-    const double* p[8];
-    for (int l = 0; l < 8; ++l) p[l] = components(a, idx[l], offset);
-    __m512d even = _mm512_castpd128_pd512(_mm_loadu_pd(p[0]));
-    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[2]), 1);
-    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[4]), 2);
-    even = _mm512_insertf64x2(even, _mm_loadu_pd(p[6]), 3);
-    __m512d odd = _mm512_castpd128_pd512(_mm_loadu_pd(p[1]));
-    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[3]), 1);
-    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[5]), 2);
-    odd = _mm512_insertf64x2(odd, _mm_loadu_pd(p[7]), 3);
-    x = _mm512_unpacklo_pd(even, odd);
-    y = _mm512_unpackhi_pd(even, odd);
-    z = _mm512_set_pd(p[7][2], p[6][2], p[5][2], p[4][2], p[3][2], p[2][2], p[1][2], p[0][2]);
+// Velocity and spin of eight grains at once: each grain's entry is one
+// aligned 64-byte line, read (and written) whole, and an 8 x 8 transpose of
+// doubles turns the eight entries into components across lanes (and back).
+// Per grain, the four loads and four stores of reading velocity and spin as
+// (x, y) pairs and z become one load and one store (the pieces the AVX2
+// path below still uses); the numbers are the same. Stages: pairs of entries (unpack), pairs
+// of 128-bit lanes, then halves (shuffle_f64x2 with 0x88 = lanes 0 and 2,
+// 0xDD = lanes 1 and 3).
+inline void transpose_8x8(const __m512d r[8], __m512d c[8]) {
+    __m512d t[8], q[8];
+    for (int k = 0; k < 4; ++k) {
+        t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);
+        t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);
+    }
+    // q[0], q[1]: entries 0-3, components (0, 4) and (2, 6); q[2], q[3]: (1, 5)
+    // and (3, 7); q[4..7] the same for entries 4-7.
+    for (int h = 0; h < 2; ++h) {
+        q[4 * h + 0] = _mm512_shuffle_f64x2(t[4 * h + 0], t[4 * h + 2], 0x88);
+        q[4 * h + 1] = _mm512_shuffle_f64x2(t[4 * h + 0], t[4 * h + 2], 0xDD);
+        q[4 * h + 2] = _mm512_shuffle_f64x2(t[4 * h + 1], t[4 * h + 3], 0x88);
+        q[4 * h + 3] = _mm512_shuffle_f64x2(t[4 * h + 1], t[4 * h + 3], 0xDD);
+    }
+    c[0] = _mm512_shuffle_f64x2(q[0], q[4], 0x88);
+    c[4] = _mm512_shuffle_f64x2(q[0], q[4], 0xDD);
+    c[2] = _mm512_shuffle_f64x2(q[1], q[5], 0x88);
+    c[6] = _mm512_shuffle_f64x2(q[1], q[5], 0xDD);
+    c[1] = _mm512_shuffle_f64x2(q[2], q[6], 0x88);
+    c[5] = _mm512_shuffle_f64x2(q[2], q[6], 0xDD);
+    c[3] = _mm512_shuffle_f64x2(q[3], q[7], 0x88);
+    c[7] = _mm512_shuffle_f64x2(q[3], q[7], 0xDD);
 }
 
-// The first `lanes` lanes back into the grain vectors.
-inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m512d x, __m512d y,
-                          __m512d z, int lanes) {
-    const __m512d even = _mm512_unpacklo_pd(x, y);  // (x0 y0) (x2 y2) (x4 y4) (x6 y6)
-    const __m512d odd = _mm512_unpackhi_pd(x, y);   // (x1 y1) (x3 y3) ...
-    const __m128d xy[8] = {_mm512_castpd512_pd128(even),     _mm512_castpd512_pd128(odd),
-                           _mm512_extractf64x2_pd(even, 1), _mm512_extractf64x2_pd(odd, 1),
-                           _mm512_extractf64x2_pd(even, 2), _mm512_extractf64x2_pd(odd, 2),
-                           _mm512_extractf64x2_pd(even, 3), _mm512_extractf64x2_pd(odd, 3)};
-    const __m128d zz[4] = {_mm512_castpd512_pd128(z), _mm512_extractf64x2_pd(z, 1),
-                           _mm512_extractf64x2_pd(z, 2), _mm512_extractf64x2_pd(z, 3)};
-    for (int l = 0; l < lanes; ++l) {
-        double* p = components(a, idx[l], offset);
-        _mm_storeu_pd(p, xy[l]);
-        if (l % 2 == 0) _mm_store_sd(p + 2, zz[l / 2]);
-        else _mm_storeh_pd(p + 2, zz[l / 2]);
+inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m512d v[3],
+                          __m512d w[3]) {
+    __m512d r[8], c[8];
+    for (int l = 0; l < 8; ++l) r[l] = _mm512_load_pd(reinterpret_cast<const double*>(a + idx[l]));
+    transpose_8x8(r, c);
+    for (int k = 0; k < 3; ++k) {
+        v[k] = c[k];
+        w[k] = c[kMotionSpin + k];
     }
+}
+
+// The first `lanes` grains back; their unused doubles are written as zero,
+// which they are (grain_motion.hpp).
+inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m512d v[3],
+                           const __m512d w[3], int lanes) {
+    const __m512d zero = _mm512_setzero_pd();
+    const __m512d c[8] = {v[0], v[1], v[2], w[0], w[1], w[2], zero, zero};
+    __m512d r[8];
+    transpose_8x8(c, r);  // a transpose is its own inverse
+    for (int l = 0; l < lanes; ++l) _mm512_store_pd(reinterpret_cast<double*>(a + idx[l]), r[l]);
 }
 #else
 struct Lanes {
@@ -283,6 +294,18 @@ inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m256
         else _mm_storeh_pd(p + 2, zz[l / 2]);
     }
 }
+
+inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m256d v[3],
+                          __m256d w[3]) {
+    gather_lanes(a, 0, idx, v[0], v[1], v[2]);
+    gather_lanes(a, kMotionSpin, idx, w[0], w[1], w[2]);
+}
+
+inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m256d v[3],
+                           const __m256d w[3], int lanes) {
+    scatter_lanes(a, 0, idx, v[0], v[1], v[2], lanes);
+    scatter_lanes(a, kMotionSpin, idx, w[0], w[1], w[2], lanes);
+}
 #endif
 
 using V = Lanes::V;
@@ -323,14 +346,16 @@ inline V3 add(const V3& a, const V3& b) {
 inline V3 scale(const V3& a, V s) { return {L::mul(a.x, s), L::mul(a.y, s), L::mul(a.z, s)}; }
 inline V abs_sum(const V3& a) { return L::add(L::add(L::abs(a.x), L::abs(a.y)), L::abs(a.z)); }
 
-// Velocities (offset 0) or spins (kMotionSpin) of the grains `idx`.
-inline V3 gather(const GrainMotion* a, int offset, const int32_t* idx) {
-    V3 r;
-    gather_lanes(a, offset, idx, r.x, r.y, r.z);
-    return r;
+// Velocities and spins of the grains `idx`, and back (the first `lanes`).
+inline void gather(const GrainMotion* a, const int32_t* idx, V3& v, V3& w) {
+    V vv[3], ww[3];
+    gather_grains(a, idx, vv, ww);
+    v = {vv[0], vv[1], vv[2]};
+    w = {ww[0], ww[1], ww[2]};
 }
-inline void scatter(GrainMotion* a, int offset, const int32_t* idx, const V3& v, int lanes) {
-    scatter_lanes(a, offset, idx, v.x, v.y, v.z, lanes);
+inline void scatter(GrainMotion* a, const int32_t* idx, const V3& v, const V3& w, int lanes) {
+    const V vv[3] = {v.x, v.y, v.z}, ww[3] = {w.x, w.y, w.z};
+    scatter_grains(a, idx, vv, ww, lanes);
 }
 
 // Lanes added pairwise in a fixed order (the result must not depend on
@@ -403,9 +428,9 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
                        add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
                 impulse = add(impulse, move);
             }
-            const V3 vi = gather(motion, 0, b.i + o), vj = gather(motion, 0, b.j + o);
-            const V3 wi = gather(motion, kMotionSpin, b.i + o);
-            const V3 wj = gather(motion, kMotionSpin, b.j + o);
+            V3 vi, wi, vj, wj;
+            gather(motion, b.i + o, vi, wi);
+            gather(motion, b.j + o, vj, wj);
             const V branch_y = L::load(b.branch_y + o);
             // Relative velocity of the contact points (as relative_velocity()).
             V3 u = sub(vi, vj);
@@ -443,11 +468,9 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
             store3(b.rx + o, b.ry + o, b.rz + o, r_new);
             // Equal and opposite on the two grains (apply_impulse()).
             const V3 torque_dir = cross(n, dr);
-            scatter(motion, 0, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr), lanes);
-            scatter(motion, 0, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr), lanes);
-            scatter(motion, kMotionSpin, b.i + o,
+            scatter(motion, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr),
                     sub_scaled(wi, L::load(b.spin_gain_i + o), torque_dir), lanes);
-            scatter(motion, kMotionSpin, b.j + o,
+            scatter(motion, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr),
                     sub_scaled(wj, L::load(b.spin_gain_j + o), torque_dir), lanes);
             if constexpr (kConjugate) {
                 store3(d->cx + o, d->cy + o, d->cz + o, dr);
