@@ -1,11 +1,8 @@
 #include "granular/observables.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <utility>
 
 namespace granular {
 namespace {
@@ -90,59 +87,27 @@ void LayerProfile::close_block() {
 
 void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
                               const ContactSolver& solver, double dt,
-                              const std::vector<double>& streaming_vx, double weight,
-                              int threads, int min_grains_per_thread) {
-    const int team = std::min(
-        grain_team(threads, static_cast<int>(grains.size()), min_grains_per_thread), layers_);
-    if (team == 1) {
-        accumulate_layers(grains, cell, solver, dt, streaming_vx, weight, 0, layers_);
-    } else {
-#pragma omp parallel num_threads(team)
-        {
-            const auto [first, last] = share(layers_, omp_get_thread_num(), omp_get_num_threads());
-            accumulate_layers(grains, cell, solver, dt, streaming_vx, weight, first, last);
-        }
-    }
-    double* d = stretch(0);
-    d[5 * layers_] += weight;
-    weight_ += weight;
-    data_[header() + 1] += 1.0;
-    if (data_[header() + 1] >= data_[header()]) close_block();
-}
-
-void LayerProfile::accumulate_layers(const Grains& grains, const ShearedCell& cell,
-                                     const ContactSolver& solver, double dt,
-                                     const std::vector<double>& streaming_vx, double weight,
-                                     int first_layer, int last_layer) {
-    // Every term is computed only where it is added, by the one owner of its
-    // layer, from the same expression in the same order as a single pass.
-    const auto owned = [first_layer, last_layer](int l) {
-        return l >= first_layer && l < last_layer;
-    };
+                              const std::vector<double>& streaming_vx, double weight) {
     const double h = cell.Ly / layers_;
     const double layer_volume = cell.Lx * h * cell.Lz;
     const double inv_vshear = cell.v_shear != 0.0 ? 1.0 / cell.v_shear : 0.0;
     double* d = stretch(0);
     for (std::size_t i = 0; i < grains.size(); ++i) {
         const Vec3& x = grains.position[i];
-        const int l = layer_of(x.y(), cell.Ly, layers_);
         const double m = 1.0 / grains.inv_mass[i];
-        if (owned(l)) {
-            d[5 * l + 0] += weight * m * grains.velocity[i].x() * inv_vshear;
-            d[5 * l + 1] += weight * m;
-        }
+        const int l = layer_of(x.y(), cell.Ly, layers_);
+        d[5 * l + 0] += weight * m * grains.velocity[i].x() * inv_vshear;
+        d[5 * l + 1] += weight * m;
         // Exact sphere–slab volumes, over the layers the sphere reaches
         // (periodic in y).
         const double r = grains.radius[i];
         const int first = static_cast<int>(std::floor((x.y() - r) / h));
         const int last = static_cast<int>(std::floor((x.y() + r) / h));
         for (int q = first; q <= last; ++q) {
-            const int lq = wrap_layer(q, layers_);
-            if (!owned(lq)) continue;
             const double vol = sphere_slab_volume(r, q * h - x.y(), (q + 1) * h - x.y());
+            const int lq = wrap_layer(q, layers_);
             d[5 * lq + 2] += weight * vol / layer_volume;
         }
-        if (!owned(l)) continue;
         // Kinetic stress into the grain's own layer.
         Vec3 dv = grains.velocity[i];
         dv.x() -= streaming_vx[layer_of(x.y(), cell.Ly, static_cast<int>(streaming_vx.size()))];
@@ -155,38 +120,32 @@ void LayerProfile::accumulate_layers(const Grains& grains, const ShearedCell& ce
         if (c.impulse.isZero(0.0)) continue;
         const double len = c.gap + grains.radius[c.i] + grains.radius[c.j];
         const Vec3 b = c.normal * len;
+        const double sxy = b.y() * c.impulse.x() / dt / layer_volume;
+        const double syy = b.y() * c.impulse.y() / dt / layer_volume;
         const double y_i = grains.position[c.i].y();
         const double y0 = y_i - b.y(), y1 = y_i;  // from j's image to i
         const double lo = std::min(y0, y1), hi = std::max(y0, y1);
         const double span = hi - lo;
-        const auto stress_terms = [&] {
-            return std::pair{b.y() * c.impulse.x() / dt / layer_volume,
-                             b.y() * c.impulse.y() / dt / layer_volume};
-        };
         if (span < 1e-12 * h) {
             const int l = layer_of(lo, cell.Ly, layers_);
-            if (!owned(l)) continue;
-            const auto [sxy, syy] = stress_terms();
             d[5 * l + 3] += weight * sxy;
             d[5 * l + 4] += weight * syy;
             continue;
         }
         const int first = static_cast<int>(std::floor(lo / h));
         const int last = static_cast<int>(std::floor(hi / h));
-        bool touches_owned = false;
-        for (int q = first; q <= last && !touches_owned; ++q)
-            touches_owned = owned(wrap_layer(q, layers_));
-        if (!touches_owned) continue;
-        const auto [sxy, syy] = stress_terms();
         for (int q = first; q <= last; ++q) {
-            const int lq = wrap_layer(q, layers_);
-            if (!owned(lq)) continue;
             const double part = (std::min(hi, (q + 1) * h) - std::max(lo, q * h)) / span;
             if (part <= 0.0) continue;
+            const int lq = wrap_layer(q, layers_);
             d[5 * lq + 3] += weight * part * sxy;
             d[5 * lq + 4] += weight * part * syy;
         }
     }
+    d[5 * layers_] += weight;
+    weight_ += weight;
+    data_[header() + 1] += 1.0;
+    if (data_[header() + 1] >= data_[header()]) close_block();
 }
 
 namespace {

@@ -282,7 +282,7 @@ bool Simulation::advance() {
     ++acc_steps_;
     if (strain_ > config_.transient_strain()) {
         const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
-        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_, solver_.threads());
+        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_);
     }
     if (strain_ + 1e-12 >= next_sample_strain_) {
         finish_sample();

@@ -483,32 +483,6 @@ TEST(Threads, PairsFoundByTwoOrThreeThreadsAreThePairsOfOne) {
     }
 }
 
-TEST(Threads, LayerProfileOfTwoOrThreeThreadsIsThatOfOne) {
-    // Each thread adds only into its own layers, every term in the order of
-    // one pass: the accumulators must agree bit for bit, over several calls
-    // (so that a block closes) and with the contacts of a sheared packing.
-    const Simulation sim = sheared_for(1, 5);
-    ASSERT_GT(sim.solver().active_contacts(), 100);
-    const std::vector<double> stream = layer_mean_vx(sim.grains(), sim.cell(), 7);
-    auto accumulated = [&](int threads) {
-        LayerProfile profile(7);
-        for (int call = 0; call < 3; ++call)
-            profile.accumulate(sim.grains(), sim.cell(), sim.solver(), 0.05, stream, 0.05,
-                               threads, /*min_grains_per_thread=*/1);
-        return profile;
-    };
-    LayerProfile one = accumulated(1);
-    for (int threads : {2, 3}) {
-        LayerProfile many = accumulated(threads);
-        ASSERT_EQ(many.raw().size(), one.raw().size()) << threads;
-        EXPECT_EQ(std::memcmp(many.raw().data(), one.raw().data(),
-                              one.raw().size() * sizeof(double)),
-                  0)
-            << threads << " threads";
-        EXPECT_EQ(many.raw_weight(), one.raw_weight());
-    }
-}
-
 namespace {
 
 StoppingCriterion conjugate(StoppingCriterion stop) {

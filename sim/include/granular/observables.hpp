@@ -4,7 +4,6 @@
 #include "granular/contact_solver.hpp"
 #include "granular/grains.hpp"
 #include "granular/sheared_cell.hpp"
-#include "granular/thread_share.hpp"
 
 #include <vector>
 
@@ -37,12 +36,8 @@ public:
 
     explicit LayerProfile(int layers = 1);
     // Adds one configuration with weight `weight` (e.g. the time step).
-    // With `threads` > 1 each thread owns a contiguous range of layers and
-    // adds only into it, every accumulator receiving its terms in the order
-    // of one pass: the result is the same, bit for bit, for any thread count.
     void accumulate(const Grains& grains, const ShearedCell& cell, const ContactSolver& solver,
-                    double dt, const std::vector<double>& streaming_vx, double weight,
-                    int threads = 1, int min_grains_per_thread = kMinGrainsPerThread);
+                    double dt, const std::vector<double>& streaming_vx, double weight);
 
     int layers() const { return layers_; }
     double total_weight() const { return weight_; }
@@ -71,11 +66,6 @@ private:
     double* stretch(int i) { return data_.data() + header() + 2 + i * stride(); }
     const double* stretch(int i) const { return data_.data() + header() + 2 + i * stride(); }
     void close_block();
-    // accumulate()'s terms that fall into layers [first_layer, last_layer).
-    void accumulate_layers(const Grains& grains, const ShearedCell& cell,
-                           const ContactSolver& solver, double dt,
-                           const std::vector<double>& streaming_vx, double weight,
-                           int first_layer, int last_layer);
 
     int layers_;
     double weight_ = 0.0;
