@@ -191,10 +191,10 @@ struct Lanes {
 // aligned 64-byte line, read (and written) whole, and an 8 x 8 transpose of
 // doubles turns the eight entries into components across lanes (and back).
 // Per grain, the four loads and four stores of reading velocity and spin as
-// (x, y) pairs and z become one load and one store (the pieces the AVX2
-// path below still uses); the numbers are the same. Stages: pairs of entries (unpack), pairs
-// of 128-bit lanes, then halves (shuffle_f64x2 with 0x88 = lanes 0 and 2,
-// 0xDD = lanes 1 and 3).
+// (x, y) pairs and z (as the AVX2 path below still does) become one load and
+// one store; the numbers are the same. Stages: pairs of entries (unpack),
+// pairs of 128-bit lanes, then halves (shuffle_f64x2 with 0x88 = lanes 0
+// and 2, 0xDD = lanes 1 and 3).
 inline void transpose_8x8(const __m512d r[8], __m512d c[8]) {
     __m512d t[8], q[8];
     for (int k = 0; k < 4; ++k) {

@@ -219,18 +219,19 @@ StepReport Simulation::step(const StepControl& control) {
     const double Ly_old = cell_.Ly;
     const double Ly_new = Ly_old + dt_ * cell_.Ly_rate;
     const double stretch = Ly_new / Ly_old;
+    // The box first (the move reads none of it), then each grain moved and
+    // wrapped into the new box in one pass.
+    cell_.Ly = Ly_new;
+    const int offset_wraps = cell_.advance_offset(dt_);
     const int n = static_cast<int>(grains_.size());
+    std::vector<WrapCount> wraps(grains_.size());
 #pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
     for (int i = 0; i < n; ++i) {
         Vec3& x = grains_.position[i];
         x += dt_ * grains_.velocity[i];
         x.y() *= stretch;
+        wraps[i] = cell_.wrap(x, grains_.velocity[i]);
     }
-    cell_.Ly = Ly_new;
-    const int offset_wraps = cell_.advance_offset(dt_);
-    std::vector<WrapCount> wraps(grains_.size());
-#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
-    for (int i = 0; i < n; ++i) wraps[i] = cell_.wrap(grains_.position[i], grains_.velocity[i]);
     verlet_.advance(cell_before, grains_, dt_, Ly_new, team);
     relabel(warm_, wraps, offset_wraps);
     report.other_seconds = seconds_since(t_other);

@@ -14,9 +14,10 @@ inline std::pair<int, int> share(int count, int me, int team) {
     return {first, first + base + (me < extra ? 1 : 0)};
 }
 
-// Per-grain loops outside the sweep (the neighbour search, the layer
-// profile, the position update) run on one thread below this many grains per
-// thread: starting the team would cost more than the split saves.
+// Per-grain loops outside the sweep (the neighbour search, the position
+// update, the Verlet drift, the packing of the motion entries) run on one
+// thread below this many grains per thread: starting the team would cost
+// more than the split saves.
 constexpr int kMinGrainsPerThread = 256;
 
 // Threads for a per-grain loop over `grains` grains with up to `threads`.
