@@ -266,6 +266,10 @@ def study():
     for s in (16, 17):
         runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
                   STRICT_DRIVE_5E3)]
+    # At I = 5e-4 only seed 11 had been sheared to the gamma = 5 the issue
+    # asks for: seed 12 to gamma = 5, default and strict (2026-12-21, evening).
+    runs += [("I0.0005_s12_g5_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_g5_strict"),
+             ("I0.0005_s12_g5_strict", 5e-4, STRICT_NUMERICS + ["grains.seed=12"], None)]
     return runs
 
 
