@@ -257,13 +257,9 @@ def study():
         runs += [(f"I0.005_s{s}_tol5e-4", 5e-3,
                   ["numerics.tolerance_strain_step=5e-4", f"grains.seed={s}"],
                   f"I0.005_s{s}_strict")]
-    for s in (14, 15):
-        runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
-                  STRICT_DRIVE_5E3)]
-    # ... five seeds put the default at -1.52 sigma, on the bound: the
-    # strict references of seeds 16 and 17, whose default runs exist
-    # (2026-12-21, evening).
-    for s in (16, 17):
+    # The strict references of seeds 14-17 (16 and 17 added on 2026-12-21,
+    # evening, after five seeds put the default at -1.52 sigma, on the bound).
+    for s in (14, 15, 16, 17):
         runs += [(f"I0.005_s{s}_strict", 5e-3, STRICT_NUMERICS + [f"grains.seed={s}"], None,
                   STRICT_DRIVE_5E3)]
     # At I = 5e-4 only seed 11 had been sheared to the gamma = 5 the issue
@@ -365,7 +361,9 @@ def seed_ensembles():
     strict_5e4 = ["I0.0005_strict", "I0.0005_s12_strict", "I0.0005_s13_strict",
                   "I0.0005_s14_strict"]
     strict_5e3 = ["I0.005_strict"] + [f"I0.005_s{s}_strict" for s in (12, 13, 14, 15)]
-    strict_5e3_seven = strict_5e3 + [f"I0.005_s{s}_strict" for s in (16, 17)]
+    default_5e3 = ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001",
+                   "I0.005_s13_v070_default", "I0.005_s14_dt0.05", "I0.005_s15_dt0.05"]
+    seeds_16_17 = (16, 17)
     return [(5e-4, "default (cg, impulse 1e-3)",
              ["I0.0005_v060_cg_impulse0.001", "I0.0005_s12_cg_impulse0.001_dt0.05",
               "I0.0005_s13_default", "I0.0005_s14_default"], strict_5e4),
@@ -386,13 +384,10 @@ def seed_ensembles():
             # default 0.05 t0 (the 0.6/0.7 default runs and two new seeds)
             (5e-3, "default at dt 0.1 t0",
              [f"I0.005_s{s}_dt0.1" for s in (11, 12, 13, 14, 15)], strict_5e3),
-            (5e-3, "default (dt 0.05 t0)",
-             ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001",
-              "I0.005_s13_v070_default", "I0.005_s14_dt0.05", "I0.005_s15_dt0.05"], strict_5e3),
+            (5e-3, "default (dt 0.05 t0)", default_5e3, strict_5e3),
             (5e-3, "default (dt 0.05 t0), seven seeds",
-             ["I0.005_v060_cg_impulse0.001", "I0.005_s12_v060_cg_impulse0.001",
-              "I0.005_s13_v070_default"] + [f"I0.005_s{s}_dt0.05" for s in (14, 15, 16, 17)],
-             strict_5e3_seven)]
+             default_5e3 + [f"I0.005_s{s}_dt0.05" for s in seeds_16_17],
+             strict_5e3 + [f"I0.005_s{s}_strict" for s in seeds_16_17])]
 
 
 def ensemble(summaries, key):
