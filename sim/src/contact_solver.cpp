@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <utility>
 
 namespace granular {
@@ -211,6 +212,101 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);
     blocks_current_ = false;
+    strip_grains_current_ = false;
+}
+
+void ContactSolver::list_strip_grains(int grains) {
+    StripGrains& out = strip_grains_;
+    const int strips = schedule_.strips, parities = schedule_.parities();
+    // The strip of each parity whose rows touch each grain (-1: none); a
+    // grain in two strips of one parity would break the concurrent sweep
+    // itself (sweep_schedule.hpp).
+    std::vector<int>& owner = grain_strip_seen_;
+    owner.assign(static_cast<std::size_t>(parities) * grains, -1);
+    for (int s = 0; s < strips; ++s) {
+        int* own = owner.data() + static_cast<std::size_t>(s % parities) * grains;
+        for (int k = schedule_.begin(s); k < schedule_.end(s); ++k) {
+            const int32_t i = rows_[k].i, j = rows_[k].j;
+            if ((own[i] >= 0 && own[i] != s) || (own[j] >= 0 && own[j] != s))
+                throw std::logic_error("sweep schedule: a grain in two strips of one parity");
+            own[i] = own[j] = s;
+        }
+    }
+    // The lists by counting sort over the grains, so that each is in grain
+    // order (grains are numbered by height, strips are slabs in height: a
+    // strip's grains lie close together in memory).
+    out.lead_begin.assign(strips + 1, 0);
+    out.trail_begin.assign(strips + 1, 0);
+    const int* own0 = owner.data();
+    const int* own1 = parities > 1 ? owner.data() + grains : nullptr;
+    auto count = [&](bool fill) {
+        std::vector<int>& lead_at = out.lead_begin;
+        std::vector<int>& trail_at = out.trail_begin;
+        for (int g = 0; g < grains; ++g) {
+            const int a = own0[g], b = own1 ? own1[g] : -1;
+            for (const int s : {a, b}) {
+                if (s < 0) continue;
+                const bool alone = a < 0 || b < 0;
+                if (fill) {
+                    out.lead[lead_at[s]++] = g;
+                    if (alone) out.trail[trail_at[s]++] = g;
+                } else {
+                    ++lead_at[s + 1];
+                    if (alone) ++trail_at[s + 1];
+                }
+            }
+        }
+    };
+    count(false);
+    for (int s = 0; s < strips; ++s) {
+        out.lead_begin[s + 1] += out.lead_begin[s];
+        out.trail_begin[s + 1] += out.trail_begin[s];
+    }
+    out.lead.resize(out.lead_begin[strips]);
+    out.trail.resize(out.trail_begin[strips]);
+    std::vector<int> lead_start(out.lead_begin), trail_start(out.trail_begin);
+    count(true);  // advances the begins to the ends
+    out.lead_begin = std::move(lead_start);
+    out.trail_begin = std::move(trail_start);
+}
+
+// The conjugate-gradient move of one double of a grain's entry: p <- beta p
+// + (change over the last sweep), m <- m + beta p_old, and the new start of
+// the sweep. The same expression in both loops below, so that both give the
+// same numbers.
+namespace {
+inline void move_component(double* __restrict m, double* __restrict p, double* __restrict m0,
+                           double beta) {
+    const double move = beta * *p;
+    *p = move + (*m - *m0);
+    *m += move;
+    *m0 = *m;
+}
+}  // namespace
+
+void ContactSolver::move_all_grains(double beta) {
+    // Component by component over flat arrays that do not alias, so that the
+    // loop vectorises (without the `simd` the compiler kept it scalar: ~10 %
+    // of a step, perf, 0.5); the unused doubles of each entry are zero and
+    // stay zero.
+    double* const __restrict m = reinterpret_cast<double*>(motion_.data());
+    double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
+    double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
+    const int n = kMotionStride * static_cast<int>(motion_.size());
+#pragma omp simd
+    for (int d = 0; d < n; ++d) move_component(m + d, p + d, m0 + d, beta);
+}
+
+void ContactSolver::move_grains(const int32_t* first, const int32_t* last, double beta) {
+    double* const __restrict m = reinterpret_cast<double*>(motion_.data());
+    double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
+    double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
+    for (const int32_t* g = first; g != last; ++g) {
+        const std::size_t base = static_cast<std::size_t>(*g) * kMotionStride;
+#pragma omp simd
+        for (int d = 0; d < kMotionStride; ++d)
+            move_component(m + base + d, p + base + d, m0 + base + d, beta);
+    }
 }
 
 SweepSums ContactSolver::sweep_strip(int strip, bool forward, double beta, double dilation_rate,
@@ -332,20 +428,31 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     const int parities = schedule_.parities();
     const int per_parity = strips / parities;
     record_changes_ = stop.conjugate_gradient;
+    // How the conjugate gradient moves the grains (see the sweeps below).
+    const bool per_strip_moves = record_changes_ && threads_ > 1;
     if (use_blocks_) {
         if (!blocks_current_) blocks_.build(rows_, lever_, schedule_, build_team_);
         blocks_current_ = true;
-        blocks_.load_impulses(rows_);
+        blocks_.load_impulses(rows_, build_team_);
     }
     // The predicted overlaps are a stopping condition of the stress rule
     // only; under the impulse rule they are not computed (max_penetration 0).
     const bool track_overlap =
         stop.rule == StoppingRule::Stress && stop.penetration_tolerance > 0.0;
     if (record_changes_) {
-        if (use_blocks_) blocks_.reset_directions();
+        if (per_strip_moves && !strip_grains_current_)
+            list_strip_grains(static_cast<int>(motion_.size()));
+        strip_grains_current_ = per_strip_moves;
+        if (use_blocks_) blocks_.reset_directions(build_team_);
         else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
-        motion_direction_.assign(motion_.size(), GrainMotion{});
-        motion_start_ = motion_;
+        const int n = static_cast<int>(motion_.size());
+        motion_direction_.resize(n);
+        motion_start_.resize(n);
+#pragma omp parallel for num_threads(grain_threads) schedule(static) if (grain_threads > 1)
+        for (int g = 0; g < n; ++g) {
+            motion_direction_[g] = GrainMotion{};
+            motion_start_[g] = motion_[g];
+        }
     }
     // The sweeps, run by thread `me` of `team`. Every thread keeps its own
     // copy of the box velocity and of the sums, and updates them from the
@@ -382,28 +489,22 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
             // g = 0 and the moves vanish: the solution is the Gauss–Seidel
             // one. Every row ends a sweep with its own local solve, so the
             // impulses the solve stops with satisfy the contact law.
+            const bool move = record_changes_ && s >= 1;
             double beta = 0.0;
-            if (record_changes_ && s >= 1) {
+            if (move) {
                 if (s >= 2 && norm2_before > 0.0) {
                     beta = norm2_last / norm2_before;
                     if (beta > 1.0) beta = 0.0;
                 }
-                // Component by component over flat arrays that do not
-                // alias, so that the loop vectorises (without the `simd` the
-                // compiler kept it scalar: ~10 % of a step, perf, 0.5); the
-                // unused doubles of each entry are zero and stay zero.
-                double* const __restrict m = reinterpret_cast<double*>(motion_.data());
-                double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
-                double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
-                const auto [first, last] = share(static_cast<int>(motion_.size()), me, team);
-#pragma omp simd
-                for (int d = kMotionStride * first; d < kMotionStride * last; ++d) {
-                    const double move = beta * p[d];
-                    p[d] = move + (m[d] - m0[d]);
-                    m[d] += move;
-                    m0[d] = m[d];
-                }
-                barrier.arrive_and_wait();
+                // One thread moves all grains here, in one streaming pass.
+                // A team moves them strip by strip instead, each just before
+                // its strip is swept (move_grains below): every grain by the
+                // strip of the first half-sweep that touches it, so no row
+                // reads a grain before it has moved and no other thread
+                // moves it, and the move needs no barrier of its own. A
+                // grain no row touches never changes, and its direction
+                // stays zero. Both give the same numbers.
+                if (!per_strip_moves) move_all_grains(beta);
                 const double move_box = beta * box_direction;
                 box_direction = move_box + (Ly_rate - box_start);
                 Ly_rate += move_box;
@@ -418,6 +519,15 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                 const auto [first, last] = share(per_parity, me, team);
                 for (int t = first; t < last; ++t) {
                     const int strip = parity + parities * t;
+                    if (move && per_strip_moves) {
+                        const bool lead = q == 0;
+                        const std::vector<int32_t>& list =
+                            lead ? strip_grains_.lead : strip_grains_.trail;
+                        const std::vector<int>& begin =
+                            lead ? strip_grains_.lead_begin : strip_grains_.trail_begin;
+                        move_grains(list.data() + begin[strip], list.data() + begin[strip + 1],
+                                    beta);
+                    }
                     sums[strip] =
                         use_blocks_
                             ? blocks_.sweep(strip, forward, record_changes_, track_overlap,
@@ -487,7 +597,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         SpinBarrier alone(1);
         sweeps(0, 1, alone);
     }
-    if (use_blocks_) blocks_.store_impulses(rows_);
+    if (use_blocks_) blocks_.store_impulses(rows_, build_team_);
     unpack_motion(motion_, grains, grain_threads);
     return stats;
 }

@@ -87,60 +87,79 @@ void LayerProfile::close_block() {
 
 void LayerProfile::accumulate(const Grains& grains, const ShearedCell& cell,
                               const ContactSolver& solver, double dt,
-                              const std::vector<double>& streaming_vx, double weight) {
+                              const std::vector<double>& streaming_vx, double weight,
+                              int threads) {
     const double h = cell.Ly / layers_;
     const double layer_volume = cell.Lx * h * cell.Lz;
     const double inv_vshear = cell.v_shear != 0.0 ? 1.0 / cell.v_shear : 0.0;
     double* d = stretch(0);
-    for (std::size_t i = 0; i < grains.size(); ++i) {
-        const Vec3& x = grains.position[i];
-        const double m = 1.0 / grains.inv_mass[i];
-        const int l = layer_of(x.y(), cell.Ly, layers_);
-        d[5 * l + 0] += weight * m * grains.velocity[i].x() * inv_vshear;
-        d[5 * l + 1] += weight * m;
-        // Exact sphere–slab volumes, over the layers the sphere reaches
-        // (periodic in y).
-        const double r = grains.radius[i];
-        const int first = static_cast<int>(std::floor((x.y() - r) / h));
-        const int last = static_cast<int>(std::floor((x.y() + r) / h));
-        for (int q = first; q <= last; ++q) {
-            const double vol = sphere_slab_volume(r, q * h - x.y(), (q + 1) * h - x.y());
-            const int lq = wrap_layer(q, layers_);
-            d[5 * lq + 2] += weight * vol / layer_volume;
+    contact_part_.assign(2 * layers_, 0.0);
+    double* contact = contact_part_.data();
+    auto add_grains = [&] {
+        for (std::size_t i = 0; i < grains.size(); ++i) {
+            const Vec3& x = grains.position[i];
+            const double m = 1.0 / grains.inv_mass[i];
+            const int l = layer_of(x.y(), cell.Ly, layers_);
+            d[5 * l + 0] += weight * m * grains.velocity[i].x() * inv_vshear;
+            d[5 * l + 1] += weight * m;
+            // Exact sphere–slab volumes, over the layers the sphere reaches
+            // (periodic in y).
+            const double r = grains.radius[i];
+            const int first = static_cast<int>(std::floor((x.y() - r) / h));
+            const int last = static_cast<int>(std::floor((x.y() + r) / h));
+            for (int q = first; q <= last; ++q) {
+                const double vol = sphere_slab_volume(r, q * h - x.y(), (q + 1) * h - x.y());
+                const int lq = wrap_layer(q, layers_);
+                d[5 * lq + 2] += weight * vol / layer_volume;
+            }
+            // Kinetic stress into the grain's own layer.
+            Vec3 dv = grains.velocity[i];
+            dv.x() -=
+                streaming_vx[layer_of(x.y(), cell.Ly, static_cast<int>(streaming_vx.size()))];
+            d[5 * l + 3] += weight * m * dv.x() * dv.y() / layer_volume;
+            d[5 * l + 4] += weight * m * dv.y() * dv.y() / layer_volume;
         }
-        // Kinetic stress into the grain's own layer.
-        Vec3 dv = grains.velocity[i];
-        dv.x() -= streaming_vx[layer_of(x.y(), cell.Ly, static_cast<int>(streaming_vx.size()))];
-        d[5 * l + 3] += weight * m * dv.x() * dv.y() / layer_volume;
-        d[5 * l + 4] += weight * m * dv.y() * dv.y() / layer_volume;
-    }
+    };
     // Contact stress: each branch vector's b (x) f is shared among the layers
     // it crosses in proportion to the length of branch inside each layer.
-    for (const ContactRow& c : solver.rows()) {
-        if (c.impulse.isZero(0.0)) continue;
-        const double len = c.gap + grains.radius[c.i] + grains.radius[c.j];
-        const Vec3 b = c.normal * len;
-        const double sxy = b.y() * c.impulse.x() / dt / layer_volume;
-        const double syy = b.y() * c.impulse.y() / dt / layer_volume;
-        const double y_i = grains.position[c.i].y();
-        const double y0 = y_i - b.y(), y1 = y_i;  // from j's image to i
-        const double lo = std::min(y0, y1), hi = std::max(y0, y1);
-        const double span = hi - lo;
-        if (span < 1e-12 * h) {
-            const int l = layer_of(lo, cell.Ly, layers_);
-            d[5 * l + 3] += weight * sxy;
-            d[5 * l + 4] += weight * syy;
-            continue;
+    auto add_contacts = [&] {
+        for (const ContactRow& c : solver.rows()) {
+            if (c.impulse.isZero(0.0)) continue;
+            const double len = c.gap + grains.radius[c.i] + grains.radius[c.j];
+            const Vec3 b = c.normal * len;
+            const double sxy = b.y() * c.impulse.x() / dt / layer_volume;
+            const double syy = b.y() * c.impulse.y() / dt / layer_volume;
+            const double y_i = grains.position[c.i].y();
+            const double y0 = y_i - b.y(), y1 = y_i;  // from j's image to i
+            const double lo = std::min(y0, y1), hi = std::max(y0, y1);
+            const double span = hi - lo;
+            if (span < 1e-12 * h) {
+                const int l = layer_of(lo, cell.Ly, layers_);
+                contact[2 * l + 0] += weight * sxy;
+                contact[2 * l + 1] += weight * syy;
+                continue;
+            }
+            const int first = static_cast<int>(std::floor(lo / h));
+            const int last = static_cast<int>(std::floor(hi / h));
+            for (int q = first; q <= last; ++q) {
+                const double part = (std::min(hi, (q + 1) * h) - std::max(lo, q * h)) / span;
+                if (part <= 0.0) continue;
+                const int lq = wrap_layer(q, layers_);
+                contact[2 * lq + 0] += weight * part * sxy;
+                contact[2 * lq + 1] += weight * part * syy;
+            }
         }
-        const int first = static_cast<int>(std::floor(lo / h));
-        const int last = static_cast<int>(std::floor(hi / h));
-        for (int q = first; q <= last; ++q) {
-            const double part = (std::min(hi, (q + 1) * h) - std::max(lo, q * h)) / span;
-            if (part <= 0.0) continue;
-            const int lq = wrap_layer(q, layers_);
-            d[5 * lq + 3] += weight * part * sxy;
-            d[5 * lq + 4] += weight * part * syy;
-        }
+    };
+#pragma omp parallel sections num_threads(threads) if (threads > 1)
+    {
+#pragma omp section
+        add_grains();
+#pragma omp section
+        add_contacts();
+    }
+    for (int l = 0; l < layers_; ++l) {
+        d[5 * l + 3] += contact[2 * l + 0];
+        d[5 * l + 4] += contact[2 * l + 1];
     }
     d[5 * layers_] += weight;
     weight_ += weight;

@@ -120,8 +120,10 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
     }
 }
 
-void RowBlocks::load_impulses(const std::vector<ContactRow>& rows) {
-    for (std::size_t b = 0; b < blocks_.size(); ++b)
+void RowBlocks::load_impulses(const std::vector<ContactRow>& rows, int threads) {
+    const int n = static_cast<int>(blocks_.size());
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int b = 0; b < n; ++b)
         for (int l = 0; l < block_lanes_[b]; ++l) {
             const Vec3& r = rows[block_first_row_[b] + l].impulse;
             blocks_[b].rx[l] = r.x();
@@ -130,14 +132,21 @@ void RowBlocks::load_impulses(const std::vector<ContactRow>& rows) {
         }
 }
 
-void RowBlocks::store_impulses(std::vector<ContactRow>& rows) const {
-    for (std::size_t b = 0; b < blocks_.size(); ++b)
+void RowBlocks::store_impulses(std::vector<ContactRow>& rows, int threads) const {
+    const int n = static_cast<int>(blocks_.size());
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int b = 0; b < n; ++b)
         for (int l = 0; l < block_lanes_[b]; ++l)
             rows[block_first_row_[b] + l].impulse =
                 Vec3(blocks_[b].rx[l], blocks_[b].ry[l], blocks_[b].rz[l]);
 }
 
-void RowBlocks::reset_directions() { directions_.assign(blocks_.size(), BlockDirection{}); }
+void RowBlocks::reset_directions(int threads) {
+    const int n = static_cast<int>(blocks_.size());
+    directions_.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int b = 0; b < n; ++b) directions_[b] = BlockDirection{};
+}
 
 SweepSums RowBlocks::sweep(int strip, bool forward, bool conjugate, bool track_overlap,
                            const SweepInputs& in, GrainMotion* motion) {

@@ -196,21 +196,26 @@ StepReport Simulation::step(const StepControl& control) {
     report.sweeps = stats.sweeps;
     report.residual = stats.residual;
     report.candidates = static_cast<int>(solver_.rows().size());
-    report.contacts = solver_.active_contacts();
-    report.max_overlap = solver_.max_overlap();
     // The stress and the warm-start list read the same rows and write
     // nothing the other reads: with two threads they are made side by side.
     const int team = grain_team(solver_.threads(), static_cast<int>(grains_.size()));
 #pragma omp parallel sections num_threads(team) if (team > 1)
     {
 #pragma omp section
-        if (control.measure_stress) {
-            const std::vector<double> stream =
-                layer_mean_vx(grains_, cell_, config_.output.layers);
-            report.stress = stress_tensor(solver_, grains_, cell_, dt_, stream);
+        {
+            report.max_overlap = solver_.max_overlap();
+            if (control.measure_stress) {
+                const std::vector<double> stream =
+                    layer_mean_vx(grains_, cell_, config_.output.layers);
+                report.stress = stress_tensor(solver_, grains_, cell_, dt_, stream);
+            }
         }
 #pragma omp section
-        solver_.export_warm_start(warm_);
+        {
+            // The list holds the rows with a non-zero impulse: the active contacts.
+            solver_.export_warm_start(warm_);
+            report.contacts = static_cast<int>(warm_.size());
+        }
     }
 
     // Positions: explicit update with the new velocities (Moreau–Jean with
@@ -283,7 +288,8 @@ bool Simulation::advance() {
     ++acc_steps_;
     if (strain_ > config_.transient_strain()) {
         const std::vector<double> stream = layer_mean_vx(grains_, cell_, config_.output.layers);
-        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_);
+        profile_.accumulate(grains_, cell_, solver_, dt_, stream, dt_,
+                            grain_team(solver_.threads(), static_cast<int>(grains_.size())));
     }
     if (strain_ + 1e-12 >= next_sample_strain_) {
         finish_sample();

@@ -565,6 +565,35 @@ TEST(ConjugateGradient, OneAndTwoThreadsGiveBitIdenticalRuns) {
     EXPECT_TRUE(same_state(one, two));
 }
 
+TEST(ConjugateGradient, StripByStripMovesAreTheMoveOfAllGrains) {
+    // One thread moves every grain in one pass before a sweep; a team moves
+    // each grain just before the first strip that touches it (no barrier).
+    // Over a fixed number of sweeps, with either kernel and with three
+    // threads (three strips' worth of moves on one thread, odd shares), the
+    // impulses, velocities, spins and box velocity are the same, bit for bit.
+    const Simulation& sim = sheared_packing(0.3);
+    StoppingCriterion stop = conjugate(impulse_rule(0.0, 60));  // never met: 60 sweeps
+    for (bool vector : {false, true}) {
+        auto solved = [&](int threads) {
+            StepProblem p = step_problem(sim, threads);
+            p.solver.set_vector_sweep(vector);
+            p.solver.solve(p.cell, p.g, p.baro, sim.dt(), stop);
+            return p;
+        };
+        const StepProblem one = solved(1);
+        ASSERT_GE(one.solver.schedule().strips, 4);
+        for (int threads : {2, 3}) {
+            const StepProblem many = solved(threads);
+            int differing = many.cell.Ly_rate != one.cell.Ly_rate;
+            for (std::size_t k = 0; k < one.solver.rows().size(); ++k)
+                differing += one.solver.rows()[k].impulse != many.solver.rows()[k].impulse;
+            for (std::size_t i = 0; i < one.g.size(); ++i)
+                differing += one.g.velocity[i] != many.g.velocity[i] || one.g.spin[i] != many.g.spin[i];
+            EXPECT_EQ(differing, 0) << threads << " threads, vector kernel " << vector;
+        }
+    }
+}
+
 // The vector kernel (row_blocks.hpp) against the scalar sweep.
 
 TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {

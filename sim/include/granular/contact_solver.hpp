@@ -200,6 +200,25 @@ private:
     // their values at the start of the last sweep, in the same layout.
     std::vector<GrainMotion> motion_, motion_direction_, motion_start_;
     bool record_changes_ = false;
+    // Conjugate gradient with a team of threads: the grains each strip moves
+    // by beta p just before it is swept, so that the move needs no barrier
+    // of its own (see solve()). A strip swept in the first half of a sweep moves every
+    // grain its rows touch ("lead"); swept in the second half, only those no
+    // strip of the other parity touches ("trail"). Per strip s, the grains
+    // [begin[s], begin[s + 1]) of the flat list.
+    struct StripGrains {
+        std::vector<int32_t> lead, trail;
+        std::vector<int> lead_begin, trail_begin;
+    };
+    void list_strip_grains(int grains);
+    // Moves the grains [first, last) of a list, or all grains, by the
+    // conjugate-gradient step (solve()).
+    void move_grains(const int32_t* first, const int32_t* last, double beta);
+    void move_all_grains(double beta);
+    StripGrains strip_grains_;
+    bool strip_grains_current_ = false;
+    std::vector<uint8_t> grain_parities_;  // scratch of list_strip_grains()
+    std::vector<int> grain_strip_seen_;
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;

@@ -35,9 +35,12 @@ public:
     static constexpr int kMaxBlocks = 256;  // a power of two
 
     explicit LayerProfile(int layers = 1);
-    // Adds one configuration with weight `weight` (e.g. the time step).
+    // Adds one configuration with weight `weight` (e.g. the time step). The
+    // grains' and the contacts' parts are summed apart and then added, on
+    // two threads if `threads` > 1: the same numbers for any count.
     void accumulate(const Grains& grains, const ShearedCell& cell, const ContactSolver& solver,
-                    double dt, const std::vector<double>& streaming_vx, double weight);
+                    double dt, const std::vector<double>& streaming_vx, double weight,
+                    int threads = 1);
 
     int layers() const { return layers_; }
     double total_weight() const { return weight_; }
@@ -70,6 +73,7 @@ private:
     int layers_;
     double weight_ = 0.0;
     std::vector<double> data_;
+    std::vector<double> contact_part_;  // scratch of accumulate(): sxy, syy per layer
 };
 
 // Error of the mean of a correlated series: the largest standard error over

@@ -69,10 +69,11 @@ public:
     // for any count.
     void build(const std::vector<ContactRow>& rows, const std::vector<GrainLever>& lever,
                const SweepSchedule& schedule, int threads = 1);
-    void load_impulses(const std::vector<ContactRow>& rows);
-    void store_impulses(std::vector<ContactRow>& rows) const;
+    // The rows' impulses into the blocks and back, on `threads` threads.
+    void load_impulses(const std::vector<ContactRow>& rows, int threads = 1);
+    void store_impulses(std::vector<ContactRow>& rows, int threads = 1) const;
     // Conjugate gradient: direction and last change to zero.
-    void reset_directions();
+    void reset_directions(int threads = 1);
 
     // One sweep over the blocks of a strip, forward or backward.
     SweepSums sweep(int strip, bool forward, bool conjugate, bool track_overlap,
