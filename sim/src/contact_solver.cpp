@@ -61,7 +61,8 @@ void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion, int thr
         GrainMotion& m = motion[i];
         velocity_of(m) = grains.velocity[i];
         spin_of(m) = grains.spin[i];
-        m.unused[0] = m.unused[1] = 0.0;
+        m.inv_mass = grains.inv_mass[i];
+        m.spin_gain = grains.radius[i] * grains.inv_inertia[i];  // as prepare_grain_data()
     }
 }
 
@@ -287,8 +288,7 @@ inline void move_component(double* __restrict m, double* __restrict p, double* _
 void ContactSolver::move_all_grains(double beta) {
     // Component by component over flat arrays that do not alias, so that the
     // loop vectorises (without the `simd` the compiler kept it scalar: ~10 %
-    // of a step, perf, 0.5); the unused doubles of each entry are zero and
-    // stay zero.
+    // of a step, perf, 0.5); the constants in each entry stay as they are.
     double* const __restrict m = reinterpret_cast<double*>(motion_.data());
     double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
     double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
@@ -297,11 +297,22 @@ void ContactSolver::move_all_grains(double beta) {
     for (int d = 0; d < n; ++d) move_component(m + d, p + d, m0 + d, beta);
 }
 
+// How many grains ahead move_grains() prefetches.
+constexpr int kMovePrefetchGrains = 8;
+
 void ContactSolver::move_grains(const int32_t* first, const int32_t* last, double beta) {
     double* const __restrict m = reinterpret_cast<double*>(motion_.data());
     double* const __restrict p = reinterpret_cast<double*>(motion_direction_.data());
     double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
     for (const int32_t* g = first; g != last; ++g) {
+        // The lists are in grain order but have holes, which the hardware
+        // prefetcher does not follow: ask for the lines a few grains ahead.
+        if (last - g > kMovePrefetchGrains) {
+            const std::size_t ahead = static_cast<std::size_t>(g[kMovePrefetchGrains]) * kMotionStride;
+            __builtin_prefetch(m + ahead, 1, 3);
+            __builtin_prefetch(p + ahead, 1, 3);
+            __builtin_prefetch(m0 + ahead, 1, 3);
+        }
         const std::size_t base = static_cast<std::size_t>(*g) * kMotionStride;
 #pragma omp simd
         for (int d = 0; d < kMotionStride; ++d)

@@ -66,6 +66,7 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
         strip_block_begin_[s + 1] = strip_block_begin_[s] + static_cast<int>(strip_lanes_[s].size());
     const int n_blocks = strip_block_begin_[strips];
     blocks_.resize(n_blocks);
+    gaps_.resize(n_blocks);
     block_lanes_.resize(n_blocks);
     block_first_row_.resize(n_blocks);
     partial_rows_ = 0;
@@ -85,6 +86,7 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
         const int k = block_first_row_[b], lanes = block_lanes_[b];
         Block& out = blocks_[b];
         out = Block{};
+        BlockGap& gap = gaps_[b];
         for (int l = 0; l < kBlockLanes; ++l) {
             if (l >= lanes) {
                 // An empty lane: it reads the grains of lane 0, solves to a
@@ -92,7 +94,7 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
                 // never written back.
                 out.i[l] = out.i[0];
                 out.j[l] = out.j[0];
-                out.gap[l] = 1e300;
+                gap.gap[l] = 1e300;
                 continue;
             }
             const ContactRow& c = rows[k + l];
@@ -107,13 +109,9 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
             out.inv_a_tangential[l] = c.law.inv_a_tangential;
             out.friction[l] = c.law.friction;
             out.gap_rate[l] = c.gap_rate;
-            out.gap[l] = c.gap;
+            gap.gap[l] = c.gap;
             out.radius_i[l] = gi.radius;
             out.radius_j[l] = gj.radius;
-            out.inv_mass_i[l] = gi.inv_mass;
-            out.inv_mass_j[l] = gj.inv_mass;
-            out.spin_gain_i[l] = gi.spin_gain;
-            out.spin_gain_j[l] = gj.spin_gain;
             out.i[l] = c.i;
             out.j[l] = c.j;
         }
@@ -229,7 +227,7 @@ inline void transpose_8x8(const __m512d r[8], __m512d c[8]) {
 }
 
 inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m512d v[3],
-                          __m512d w[3]) {
+                          __m512d w[3], __m512d& inv_mass, __m512d& spin_gain) {
     __m512d r[8], c[8];
     for (int l = 0; l < 8; ++l) r[l] = _mm512_load_pd(reinterpret_cast<const double*>(a + idx[l]));
     transpose_8x8(r, c);
@@ -237,14 +235,14 @@ inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m512d v[3]
         v[k] = c[k];
         w[k] = c[kMotionSpin + k];
     }
+    inv_mass = c[kMotionInvMass];
+    spin_gain = c[kMotionSpinGain];
 }
 
-// The first `lanes` grains back; their unused doubles are written as zero,
-// which they are (grain_motion.hpp).
+// The first `lanes` grains back, with their constants as they were read.
 inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m512d v[3],
-                           const __m512d w[3], int lanes) {
-    const __m512d zero = _mm512_setzero_pd();
-    const __m512d c[8] = {v[0], v[1], v[2], w[0], w[1], w[2], zero, zero};
+                           const __m512d w[3], __m512d inv_mass, __m512d spin_gain, int lanes) {
+    const __m512d c[8] = {v[0], v[1], v[2], w[0], w[1], w[2], inv_mass, spin_gain};
     __m512d r[8];
     transpose_8x8(c, r);  // a transpose is its own inverse
     for (int l = 0; l < lanes; ++l) _mm512_store_pd(reinterpret_cast<double*>(a + idx[l]), r[l]);
@@ -305,13 +303,25 @@ inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m256
 }
 
 inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m256d v[3],
-                          __m256d w[3]) {
+                          __m256d w[3], __m256d& inv_mass, __m256d& spin_gain) {
     gather_lanes(a, 0, idx, v[0], v[1], v[2]);
     gather_lanes(a, kMotionSpin, idx, w[0], w[1], w[2]);
+    // 1/m and R/I are the entries' last two doubles: one pair per grain.
+    const double* p0 = components(a, idx[0], kMotionInvMass);
+    const double* p1 = components(a, idx[1], kMotionInvMass);
+    const double* p2 = components(a, idx[2], kMotionInvMass);
+    const double* p3 = components(a, idx[3], kMotionInvMass);
+    const __m256d c02 =
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(p0)), _mm_load_pd(p2), 1);
+    const __m256d c13 =
+        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(p1)), _mm_load_pd(p3), 1);
+    inv_mass = _mm256_unpacklo_pd(c02, c13);
+    spin_gain = _mm256_unpackhi_pd(c02, c13);
 }
 
+// The constants are not written back (they do not change).
 inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m256d v[3],
-                           const __m256d w[3], int lanes) {
+                           const __m256d w[3], __m256d, __m256d, int lanes) {
     scatter_lanes(a, 0, idx, v[0], v[1], v[2], lanes);
     scatter_lanes(a, kMotionSpin, idx, w[0], w[1], w[2], lanes);
 }
@@ -355,16 +365,23 @@ inline V3 add(const V3& a, const V3& b) {
 inline V3 scale(const V3& a, V s) { return {L::mul(a.x, s), L::mul(a.y, s), L::mul(a.z, s)}; }
 inline V abs_sum(const V3& a) { return L::add(L::add(L::abs(a.x), L::abs(a.y)), L::abs(a.z)); }
 
-// Velocities and spins of the grains `idx`, and back (the first `lanes`).
-inline void gather(const GrainMotion* a, const int32_t* idx, V3& v, V3& w) {
+// Velocities, spins, 1/m and R/I of the grains `idx`, and back (the first `lanes`).
+struct GrainLanes {
+    V3 v, w;
+    V inv_mass, spin_gain;
+};
+inline GrainLanes gather(const GrainMotion* a, const int32_t* idx) {
     V vv[3], ww[3];
-    gather_grains(a, idx, vv, ww);
-    v = {vv[0], vv[1], vv[2]};
-    w = {ww[0], ww[1], ww[2]};
+    GrainLanes g;
+    gather_grains(a, idx, vv, ww, g.inv_mass, g.spin_gain);
+    g.v = {vv[0], vv[1], vv[2]};
+    g.w = {ww[0], ww[1], ww[2]};
+    return g;
 }
-inline void scatter(GrainMotion* a, const int32_t* idx, const V3& v, const V3& w, int lanes) {
+inline void scatter(GrainMotion* a, const int32_t* idx, const V3& v, const V3& w,
+                    const GrainLanes& read, int lanes) {
     const V vv[3] = {v.x, v.y, v.z}, ww[3] = {w.x, w.y, w.z};
-    scatter_grains(a, idx, vv, ww, lanes);
+    scatter_grains(a, idx, vv, ww, read.inv_mass, read.spin_gain, lanes);
 }
 
 // Lanes added pairwise in a fixed order (the result must not depend on
@@ -437,9 +454,9 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
                        add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
                 impulse = add(impulse, move);
             }
-            V3 vi, wi, vj, wj;
-            gather(motion, b.i + o, vi, wi);
-            gather(motion, b.j + o, vj, wj);
+            const GrainLanes gi = gather(motion, b.i + o);
+            const GrainLanes gj = gather(motion, b.j + o);
+            const V3 &vi = gi.v, &wi = gi.w, &vj = gj.v, &wj = gj.w;
             const V branch_y = L::load(b.branch_y + o);
             // Relative velocity of the contact points (as relative_velocity()).
             V3 u = sub(vi, vj);
@@ -455,7 +472,7 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
             const V rn = L::fnmadd(L::add(un, gap_rate), L::load(b.inv_a_normal + o), rn_old);
             if constexpr (kTrackOverlap) {
                 // excess_overlap(): overlap after the step beyond what is allowed.
-                const V gap = L::load(b.gap + o);
+                const V gap = L::load(gaps_[k].gap + o);
                 const V overlap_after = L::sub(zero, L::fmadd(dt, un, gap));
                 const V corrected_to = L::max(zero, L::fmsub(dt, gap_rate, gap));
                 const V allowed = L::max(tolerance, L::add(corrected_to, slack));
@@ -477,10 +494,10 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
             store3(b.rx + o, b.ry + o, b.rz + o, r_new);
             // Equal and opposite on the two grains (apply_impulse()).
             const V3 torque_dir = cross(n, dr);
-            scatter(motion, b.i + o, add_scaled(vi, L::load(b.inv_mass_i + o), dr),
-                    sub_scaled(wi, L::load(b.spin_gain_i + o), torque_dir), lanes);
-            scatter(motion, b.j + o, sub_scaled(vj, L::load(b.inv_mass_j + o), dr),
-                    sub_scaled(wj, L::load(b.spin_gain_j + o), torque_dir), lanes);
+            scatter(motion, b.i + o, add_scaled(vi, gi.inv_mass, dr),
+                    sub_scaled(wi, gi.spin_gain, torque_dir), gi, lanes);
+            scatter(motion, b.j + o, sub_scaled(vj, gj.inv_mass, dr),
+                    sub_scaled(wj, gj.spin_gain, torque_dir), gj, lanes);
             if constexpr (kConjugate) {
                 store3(d->cx + o, d->cy + o, d->cz + o, dr);
                 change_norm2 = L::add(change_norm2, dot(dr, dr));

@@ -9,6 +9,9 @@
 // every half-sweep, and each of those lines moves with it. ContactSolver::solve
 // therefore packs velocity and spin into one aligned 64-byte entry per grain
 // before the sweeps and unpacks them after: the same numbers, in one line.
+// The line's last two doubles carry the grain's 1/m and R/I, which do not
+// change during a solve: the vector kernel, which reads the whole line to
+// get velocity and spin, gets them with it instead of from each row.
 #include "granular/vec3.hpp"
 
 namespace granular {
@@ -16,13 +19,19 @@ namespace granular {
 struct alignas(64) GrainMotion {
     double v[3];
     double w[3];
-    double unused[2];  // zero: the conjugate-gradient move sweeps all eight
+    // Constants of the solve. The conjugate-gradient move, which runs over
+    // all eight doubles, leaves them as they are (their change over a sweep
+    // is zero, so is their direction).
+    double inv_mass, spin_gain;
 };
 static_assert(sizeof(GrainMotion) == 64, "one grain, one cache line");
 
-// Doubles per grain in a flat view of a GrainMotion array, and where v and w start.
+// Doubles per grain in a flat view of a GrainMotion array, and where v, w,
+// 1/m and R/I start.
 inline constexpr int kMotionStride = 8;
 inline constexpr int kMotionSpin = 3;
+inline constexpr int kMotionInvMass = 6;
+inline constexpr int kMotionSpinGain = 7;
 
 // The three doubles at `offset` (0: velocity, kMotionSpin: spin) of grain g.
 inline double* components(GrainMotion* a, int g, int offset) {

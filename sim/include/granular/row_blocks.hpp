@@ -88,16 +88,21 @@ public:
     // Rows in blocks of fewer than kBlockLanes rows (a grain recurred).
     int rows_in_partial_blocks() const { return partial_rows_; }
 
+    // What every sweep reads of a block. The grains' 1/m and R/I come with
+    // their velocities (grain_motion.hpp); the gap, which only the overlap
+    // bound reads, is kept apart. Each 64-byte line less is an eighth of a
+    // kilobyte less per block to stream through the cache at every sweep.
     struct alignas(64) Block {
         double nx[kBlockLanes], ny[kBlockLanes], nz[kBlockLanes];
         double rx[kBlockLanes], ry[kBlockLanes], rz[kBlockLanes];  // impulse
         double branch_y[kBlockLanes], image_vx[kBlockLanes];
         double inv_a_normal[kBlockLanes], inv_a_tangential[kBlockLanes];
-        double friction[kBlockLanes], gap_rate[kBlockLanes], gap[kBlockLanes];
+        double friction[kBlockLanes], gap_rate[kBlockLanes];
         double radius_i[kBlockLanes], radius_j[kBlockLanes];
-        double inv_mass_i[kBlockLanes], inv_mass_j[kBlockLanes];
-        double spin_gain_i[kBlockLanes], spin_gain_j[kBlockLanes];
         int32_t i[kBlockLanes], j[kBlockLanes];
+    };
+    struct alignas(64) BlockGap {
+        double gap[kBlockLanes];  // before the step (overlap bound only)
     };
     struct alignas(64) BlockDirection {
         double dx[kBlockLanes], dy[kBlockLanes], dz[kBlockLanes];  // direction
@@ -109,6 +114,7 @@ private:
     SweepSums sweep_blocks(int first, int stop, int step, const SweepInputs& in, GrainMotion* motion);
 
     std::vector<Block> blocks_;
+    std::vector<BlockGap> gaps_;
     std::vector<BlockDirection> directions_;
     std::vector<int> block_lanes_;         // rows in each block (1..kBlockLanes)
     std::vector<int> block_first_row_;     // the block's first row in sweep order
