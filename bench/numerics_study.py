@@ -266,6 +266,11 @@ def study():
     # asks for: seed 12 to gamma = 5, default and strict (2026-12-21, evening).
     runs += [("I0.0005_s12_g5_default", 5e-4, ["grains.seed=12"], "I0.0005_s12_g5_strict"),
              ("I0.0005_s12_g5_strict", 5e-4, STRICT_NUMERICS + ["grains.seed=12"], None)]
+    # ... and seed 13 (2026-12-21, night), a third pair at gamma = 5, because
+    # seed by seed the default's Phi missed in both seeds, in opposite
+    # directions.
+    runs += [("I0.0005_s13_g5_default", 5e-4, ["grains.seed=13"], "I0.0005_s13_g5_strict"),
+             ("I0.0005_s13_g5_strict", 5e-4, STRICT_NUMERICS + ["grains.seed=13"], None)]
     # ... and a third realisation at I = 5e-2, where seed 11's Phi was -1.7 sigma.
     runs += [("I0.05_s13_default", 5e-2, ["grains.seed=13"], "I0.05_s13_strict"),
              ("I0.05_s13_strict", 5e-2, STRICT_NUMERICS + ["grains.seed=13"], None)]
