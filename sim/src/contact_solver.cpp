@@ -222,7 +222,7 @@ void ContactSolver::list_strip_grains(int grains) {
     // The strip of each parity whose rows touch each grain (-1: none); a
     // grain in two strips of one parity would break the concurrent sweep
     // itself (sweep_schedule.hpp).
-    std::vector<int>& owner = grain_strip_seen_;
+    std::vector<int>& owner = grain_strip_owner_;
     owner.assign(static_cast<std::size_t>(parities) * grains, -1);
     for (int s = 0; s < strips; ++s) {
         int* own = owner.data() + static_cast<std::size_t>(s % parities) * grains;

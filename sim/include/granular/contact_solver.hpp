@@ -217,8 +217,8 @@ private:
     void move_all_grains(double beta);
     StripGrains strip_grains_;
     bool strip_grains_current_ = false;
-    std::vector<uint8_t> grain_parities_;  // scratch of list_strip_grains()
-    std::vector<int> grain_strip_seen_;
+    // Scratch of list_strip_grains(): per parity, the strip touching each grain.
+    std::vector<int> grain_strip_owner_;
     std::vector<double> strip_check_;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
