@@ -392,7 +392,12 @@ def seed_ensembles():
             (5e-3, "default (dt 0.05 t0)", default_5e3, strict_5e3),
             (5e-3, "default (dt 0.05 t0), seven seeds",
              default_5e3 + [f"I0.005_s{s}_dt0.05" for s in seeds_16_17],
-             strict_5e3 + [f"I0.005_s{s}_strict" for s in seeds_16_17])]
+             strict_5e3 + [f"I0.005_s{s}_strict" for s in seeds_16_17]),
+            # I = 5e-4 sheared to gamma = 5 (seed 11's strict run is
+            # I0.0005_strict), default and strict of seeds 11-13
+            (5e-4, "default, gamma = 5",
+             ["I0.0005_s11_v080_default", "I0.0005_s12_g5_default", "I0.0005_s13_g5_default"],
+             ["I0.0005_strict", "I0.0005_s12_g5_strict", "I0.0005_s13_g5_strict"])]
 
 
 def ensemble(summaries, key):
@@ -429,9 +434,10 @@ def print_ensembles(out):
             if len(summaries) < 2:
                 continue
             found[label] = [ensemble(summaries, k) for k in keys]
-            if (inertia, label) in shown:
+            # A set of runs is printed once (the strict sets recur).
+            if (inertia, tuple(names)) in shown:
                 continue
-            shown.add((inertia, label))
+            shown.add((inertia, tuple(names)))
             cells = " | ".join(f"{m:.4f} ± {e:.4f} ({q:.4f})" for m, e, q in found[label])
             print(f"| {inertia:g} | {label} | {len(summaries)} | {cells} |")
         if len(found) == 2:
