@@ -271,20 +271,28 @@ struct Lanes {
     static void to_array(V a, double* out) { _mm256_storeu_pd(out, a); }
 };
 
-// Four grain vectors into lanes, read as (x, y) pair and z (see the scatter).
-inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m256d& x,
-                         __m256d& y, __m256d& z) {
+// The doubles at `offset` and `offset` + 1 of four grains' entries into
+// lanes (first, second).
+inline void gather_pair(const GrainMotion* a, int offset, const int32_t* idx, __m256d& first,
+                        __m256d& second) {
     const double* p0 = components(a, idx[0], offset);
     const double* p1 = components(a, idx[1], offset);
     const double* p2 = components(a, idx[2], offset);
     const double* p3 = components(a, idx[3], offset);
-    const __m256d xy02 =
+    const __m256d c02 =
         _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
-    const __m256d xy13 =
+    const __m256d c13 =
         _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p1)), _mm_loadu_pd(p3), 1);
-    x = _mm256_unpacklo_pd(xy02, xy13);
-    y = _mm256_unpackhi_pd(xy02, xy13);
-    z = _mm256_set_pd(p3[2], p2[2], p1[2], p0[2]);
+    first = _mm256_unpacklo_pd(c02, c13);
+    second = _mm256_unpackhi_pd(c02, c13);
+}
+
+// Four grain vectors into lanes, read as (x, y) pair and z (see the scatter).
+inline void gather_lanes(const GrainMotion* a, int offset, const int32_t* idx, __m256d& x,
+                         __m256d& y, __m256d& z) {
+    gather_pair(a, offset, idx, x, y);
+    z = _mm256_set_pd(components(a, idx[3], offset)[2], components(a, idx[2], offset)[2],
+                      components(a, idx[1], offset)[2], components(a, idx[0], offset)[2]);
 }
 
 inline void scatter_lanes(GrainMotion* a, int offset, const int32_t* idx, __m256d x, __m256d y,
@@ -307,16 +315,7 @@ inline void gather_grains(const GrainMotion* a, const int32_t* idx, __m256d v[3]
     gather_lanes(a, 0, idx, v[0], v[1], v[2]);
     gather_lanes(a, kMotionSpin, idx, w[0], w[1], w[2]);
     // 1/m and R/I are the entries' last two doubles: one pair per grain.
-    const double* p0 = components(a, idx[0], kMotionInvMass);
-    const double* p1 = components(a, idx[1], kMotionInvMass);
-    const double* p2 = components(a, idx[2], kMotionInvMass);
-    const double* p3 = components(a, idx[3], kMotionInvMass);
-    const __m256d c02 =
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(p0)), _mm_load_pd(p2), 1);
-    const __m256d c13 =
-        _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(p1)), _mm_load_pd(p3), 1);
-    inv_mass = _mm256_unpacklo_pd(c02, c13);
-    spin_gain = _mm256_unpackhi_pd(c02, c13);
+    gather_pair(a, kMotionInvMass, idx, inv_mass, spin_gain);
 }
 
 // The constants are not written back (they do not change).
