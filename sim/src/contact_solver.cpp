@@ -213,7 +213,6 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);
     blocks_current_ = false;
-    strip_grains_current_ = false;
 }
 
 void ContactSolver::list_strip_grains(int grains) {
@@ -236,39 +235,34 @@ void ContactSolver::list_strip_grains(int grains) {
     // The lists by counting sort over the grains, so that each is in grain
     // order (grains are numbered by height, strips are slabs in height: a
     // strip's grains lie close together in memory).
-    out.lead_begin.assign(strips + 1, 0);
-    out.trail_begin.assign(strips + 1, 0);
     const int* own0 = owner.data();
     const int* own1 = parities > 1 ? owner.data() + grains : nullptr;
-    auto count = [&](bool fill) {
-        std::vector<int>& lead_at = out.lead_begin;
-        std::vector<int>& trail_at = out.trail_begin;
+    // Calls visit(strip, g, alone) for each strip touching grain g, grains
+    // in order; alone: no strip of the other parity touches g.
+    auto for_each_touch = [&](auto visit) {
         for (int g = 0; g < grains; ++g) {
             const int a = own0[g], b = own1 ? own1[g] : -1;
-            for (const int s : {a, b}) {
-                if (s < 0) continue;
-                const bool alone = a < 0 || b < 0;
-                if (fill) {
-                    out.lead[lead_at[s]++] = g;
-                    if (alone) out.trail[trail_at[s]++] = g;
-                } else {
-                    ++lead_at[s + 1];
-                    if (alone) ++trail_at[s + 1];
-                }
-            }
+            for (const int s : {a, b})
+                if (s >= 0) visit(s, g, a < 0 || b < 0);
         }
     };
-    count(false);
+    out.lead_begin.assign(strips + 1, 0);
+    out.trail_begin.assign(strips + 1, 0);
+    for_each_touch([&](int s, int, bool alone) {
+        ++out.lead_begin[s + 1];
+        if (alone) ++out.trail_begin[s + 1];
+    });
     for (int s = 0; s < strips; ++s) {
         out.lead_begin[s + 1] += out.lead_begin[s];
         out.trail_begin[s + 1] += out.trail_begin[s];
     }
     out.lead.resize(out.lead_begin[strips]);
     out.trail.resize(out.trail_begin[strips]);
-    std::vector<int> lead_start(out.lead_begin), trail_start(out.trail_begin);
-    count(true);  // advances the begins to the ends
-    out.lead_begin = std::move(lead_start);
-    out.trail_begin = std::move(trail_start);
+    std::vector<int> lead_at(out.lead_begin), trail_at(out.trail_begin);
+    for_each_touch([&](int s, int g, bool alone) {
+        out.lead[lead_at[s]++] = g;
+        if (alone) out.trail[trail_at[s]++] = g;
+    });
 }
 
 // The conjugate-gradient move of one double of a grain's entry: p <- beta p
@@ -451,9 +445,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     const bool track_overlap =
         stop.rule == StoppingRule::Stress && stop.penetration_tolerance > 0.0;
     if (record_changes_) {
-        if (per_strip_moves && !strip_grains_current_)
-            list_strip_grains(static_cast<int>(motion_.size()));
-        strip_grains_current_ = per_strip_moves;
+        if (per_strip_moves) list_strip_grains(static_cast<int>(motion_.size()));
         if (use_blocks_) blocks_.reset_directions(build_team_);
         else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
         const int n = static_cast<int>(motion_.size());

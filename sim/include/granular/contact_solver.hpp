@@ -202,10 +202,10 @@ private:
     bool record_changes_ = false;
     // Conjugate gradient with a team of threads: the grains each strip moves
     // by beta p just before it is swept, so that the move needs no barrier
-    // of its own (see solve()). A strip swept in the first half of a sweep moves every
-    // grain its rows touch ("lead"); swept in the second half, only those no
-    // strip of the other parity touches ("trail"). Per strip s, the grains
-    // [begin[s], begin[s + 1]) of the flat list.
+    // of its own (see solve()). A strip swept in the first half of a sweep
+    // moves every grain its rows touch ("lead"); swept in the second half,
+    // only those no strip of the other parity touches ("trail"). Per strip
+    // s, the grains [begin[s], begin[s + 1]) of the flat list.
     struct StripGrains {
         std::vector<int32_t> lead, trail;
         std::vector<int> lead_begin, trail_begin;
@@ -215,8 +215,7 @@ private:
     // conjugate-gradient step (solve()).
     void move_grains(const int32_t* first, const int32_t* last, double beta);
     void move_all_grains(double beta);
-    StripGrains strip_grains_;
-    bool strip_grains_current_ = false;
+    StripGrains strip_grains_;  // made by each solve() with a team
     // Scratch of list_strip_grains(): per parity, the strip touching each grain.
     std::vector<int> grain_strip_owner_;
     std::vector<double> strip_check_;

@@ -1,8 +1,8 @@
 #pragma once
 // A barrier for the threads of one contact solve that waits by spinning.
 //
-// A Gauss–Seidel sweep at N = 1000 takes ~25 microseconds and needs three
-// barriers, so a barrier must cost well under a microsecond. libgomp's
+// A Gauss–Seidel sweep at N = 1000 takes ~25 microseconds and needs two
+// barriers (one per half-sweep), so a barrier must cost well under a microsecond. libgomp's
 // barrier makes a futex system call at every completion, even when nobody
 // sleeps (~2 microseconds on this virtual machine, ~10 % of a step at one
 // thread, perf/strace, simulator 0.5). Here the last thread to arrive only
