@@ -90,8 +90,8 @@ public:
 
     // What every sweep reads of a block. The grains' 1/m and R/I come with
     // their velocities (grain_motion.hpp); the gap, which only the overlap
-    // bound reads, is kept apart. Each 64-byte line less is an eighth of a
-    // kilobyte less per block to stream through the cache at every sweep.
+    // bound reads, is kept apart. Each field is one 64-byte line per block
+    // that every sweep streams through the cache.
     struct alignas(64) Block {
         double nx[kBlockLanes], ny[kBlockLanes], nz[kBlockLanes];
         double rx[kBlockLanes], ry[kBlockLanes], rz[kBlockLanes];  // impulse
