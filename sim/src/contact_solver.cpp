@@ -265,20 +265,6 @@ void ContactSolver::list_strip_grains(int grains) {
     });
 }
 
-// The conjugate-gradient move of one double of a grain's entry: p <- beta p
-// + (change over the last sweep), m <- m + beta p_old, and the new start of
-// the sweep. The same expression in both loops below, so that both give the
-// same numbers.
-namespace {
-inline void move_component(double* __restrict m, double* __restrict p, double* __restrict m0,
-                           double beta) {
-    const double move = beta * *p;
-    *p = move + (*m - *m0);
-    *m += move;
-    *m0 = *m;
-}
-}  // namespace
-
 void ContactSolver::move_all_grains(double beta) {
     // Component by component over flat arrays that do not alias, so that the
     // loop vectorises (without the `simd` the compiler kept it scalar: ~10 %
@@ -288,7 +274,7 @@ void ContactSolver::move_all_grains(double beta) {
     double* const __restrict m0 = reinterpret_cast<double*>(motion_start_.data());
     const int n = kMotionStride * static_cast<int>(motion_.size());
 #pragma omp simd
-    for (int d = 0; d < n; ++d) move_component(m + d, p + d, m0 + d, beta);
+    for (int d = 0; d < n; ++d) conjugate_move(m + d, p + d, m0 + d, beta);
 }
 
 // How many grains ahead move_grains() prefetches.
@@ -307,10 +293,7 @@ void ContactSolver::move_grains(const int32_t* first, const int32_t* last, doubl
             __builtin_prefetch(p + ahead, 1, 3);
             __builtin_prefetch(m0 + ahead, 1, 3);
         }
-        const std::size_t base = static_cast<std::size_t>(*g) * kMotionStride;
-#pragma omp simd
-        for (int d = 0; d < kMotionStride; ++d)
-            move_component(m + base + d, p + base + d, m0 + base + d, beta);
+        conjugate_move(motion_[*g], motion_direction_[*g], motion_start_[*g], beta);
     }
 }
 

@@ -175,34 +175,32 @@ StepReport Simulation::step(const StepControl& control) {
         const double cap = control.max_dilation_rate * cell_.Ly;
         cell_.Ly_rate = std::clamp(cell_.Ly_rate, -cap, cap);
     }
-    // Galilean drift: a uniform velocity changes no relative velocity, but a
-    // drifting mean v_y would bias the kinetic stress and the layer
-    // profiles; keep the centre of mass at rest relative to the centred shear
-    // profile.
-    {
-        Vec3 p = Vec3::Zero();
-        double m_total = 0.0;
-        for (std::size_t i = 0; i < grains_.size(); ++i) {
-            const double m = grains_.mass(i);
-            Vec3 v = grains_.velocity[i];
-            v.x() -= cell_.v_shear * (grains_.position[i].y() / cell_.Ly - 0.5);
-            p += m * v;
-            m_total += m;
-        }
-        const Vec3 drift = p / m_total;
-        for (Vec3& v : grains_.velocity) v -= drift;
-    }
-
     report.sweeps = stats.sweeps;
     report.residual = stats.residual;
     report.candidates = static_cast<int>(solver_.rows().size());
-    // The stress and the warm-start list read the same rows and write
-    // nothing the other reads: with two threads they are made side by side.
+    // The drift, the stress and the warm-start list: the list reads only
+    // the rows, which the others do not write, so with two threads it is
+    // made side by side with them.
     const int team = grain_team(solver_.threads(), static_cast<int>(grains_.size()));
 #pragma omp parallel sections num_threads(team) if (team > 1)
     {
 #pragma omp section
         {
+            // Galilean drift: a uniform velocity changes no relative
+            // velocity, but a drifting mean v_y would bias the kinetic
+            // stress and the layer profiles; keep the centre of mass at rest
+            // relative to the centred shear profile.
+            Vec3 p = Vec3::Zero();
+            double m_total = 0.0;
+            for (std::size_t i = 0; i < grains_.size(); ++i) {
+                const double m = grains_.mass(i);
+                Vec3 v = grains_.velocity[i];
+                v.x() -= cell_.v_shear * (grains_.position[i].y() / cell_.Ly - 0.5);
+                p += m * v;
+                m_total += m;
+            }
+            const Vec3 drift = p / m_total;
+            for (Vec3& v : grains_.velocity) v -= drift;
             report.max_overlap = solver_.max_overlap();
             if (control.measure_stress) {
                 const std::vector<double> stream =

@@ -41,6 +41,28 @@ inline const double* components(const GrainMotion* a, int g, int offset) {
     return reinterpret_cast<const double*>(a + g) + offset;
 }
 
+// The conjugate-gradient move of one double of a grain's entry
+// (ContactSolver::solve): p <- beta p + (change over the last sweep),
+// m <- m + beta p_old, and m0 <- m, the start of the next sweep.
+inline void conjugate_move(double* __restrict m, double* __restrict p, double* __restrict m0,
+                           double beta) {
+    const double move = beta * *p;
+    *p = move + (*m - *m0);
+    *m += move;
+    *m0 = *m;
+}
+
+// The same move of a whole entry. Every caller moves a grain through these
+// two functions, so that a grain gets the same numbers whichever loop moves
+// it (the compiler contracts the expression the same way in each).
+inline void conjugate_move(GrainMotion& m, GrainMotion& p, GrainMotion& m0, double beta) {
+    double* const __restrict a = reinterpret_cast<double*>(&m);
+    double* const __restrict b = reinterpret_cast<double*>(&p);
+    double* const __restrict c = reinterpret_cast<double*>(&m0);
+#pragma omp simd
+    for (int d = 0; d < kMotionStride; ++d) conjugate_move(a + d, b + d, c + d, beta);
+}
+
 inline Eigen::Map<Vec3> velocity_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.v); }
 inline Eigen::Map<Vec3> spin_of(GrainMotion& m) { return Eigen::Map<Vec3>(m.w); }
 inline Eigen::Map<const Vec3> velocity_of(const GrainMotion& m) {
