@@ -165,50 +165,55 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
     const int team = threads_ > 1 && n_pairs >= min_pairs_per_thread_ * threads_ ? threads_ : 1;
     build_team_ = team;
     chunks_.resize(team);
-    if (team == 1) {
-        make_rows(cell, grains, pairs, 0, n_pairs, gap_cutoff, friction, dt, overlap_correction,
-                  previous, strips, chunks_[0]);
-        std::swap(scratch_, chunks_[0].rows);
-        std::swap(row_strip_, chunks_[0].strip);
-        std::swap(row_i_, chunks_[0].i);
-        std::swap(row_j_, chunks_[0].j);
-    } else {
-        std::vector<std::size_t> offset(team + 1, 0);
-#pragma omp parallel num_threads(team)
-        {
-            const int me = omp_get_thread_num(), size = omp_get_num_threads();
-            for (int t = me; t < team; t += size) {
-                const auto [first, last] = share(n_pairs, t, team);
-                make_rows(cell, grains, pairs, first, last, gap_cutoff, friction, dt,
-                          overlap_correction, previous, strips, chunks_[t]);
-            }
+    // Each chunk's rows go straight to their place in the sweep order: the
+    // order needs only the rows' strips and grains, which are gathered
+    // first (a row is 128 bytes, its strip and grains 12).
+    std::vector<std::size_t>& offset = chunk_offset_;
+    offset.assign(team + 1, 0);
+#pragma omp parallel num_threads(team) if (team > 1)
+    {
+        const int me = omp_get_thread_num(), size = omp_get_num_threads();
+        for (int t = me; t < team; t += size) {
+            const auto [first, last] = share(n_pairs, t, team);
+            make_rows(cell, grains, pairs, first, last, gap_cutoff, friction, dt,
+                      overlap_correction, previous, strips, chunks_[t].value);
+        }
 #pragma omp barrier
 #pragma omp single
-            {
-                for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunks_[t].rows.size();
-                scratch_.resize(offset[team]);
+        {
+            for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunks_[t].value.rows.size();
+            if (team == 1) {
+                std::swap(row_strip_, chunks_[0].value.strip);
+                std::swap(row_i_, chunks_[0].value.i);
+                std::swap(row_j_, chunks_[0].value.j);
+            } else {
                 row_strip_.resize(offset[team]);
                 row_i_.resize(offset[team]);
                 row_j_.resize(offset[team]);
             }
-            for (int t = me; t < team; t += size) {
-                const RowChunk& c = chunks_[t];
-                std::copy(c.rows.begin(), c.rows.end(), scratch_.begin() + offset[t]);
-                std::copy(c.strip.begin(), c.strip.end(), row_strip_.begin() + offset[t]);
-                std::copy(c.i.begin(), c.i.end(), row_i_.begin() + offset[t]);
-                std::copy(c.j.begin(), c.j.end(), row_j_.begin() + offset[t]);
-            }
+        }
+        for (int t = me; t < team && team > 1; t += size) {
+            const RowChunk& c = chunks_[t].value;
+            std::copy(c.strip.begin(), c.strip.end(), row_strip_.begin() + offset[t]);
+            std::copy(c.i.begin(), c.i.end(), row_i_.begin() + offset[t]);
+            std::copy(c.j.begin(), c.j.end(), row_j_.begin() + offset[t]);
         }
     }
     schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_,
                   static_cast<int>(grains.size()), order_, team);
-    const int n_rows = static_cast<int>(scratch_.size());
+    const int n_rows = static_cast<int>(offset[team]);
     rows_.resize(n_rows);
     row_of_made_.resize(n_rows);
-#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
-    for (int k = 0; k < n_rows; ++k) {
-        rows_[k] = scratch_[order_[k]];
-        row_of_made_[order_[k]] = k;
+#pragma omp parallel num_threads(team) if (team > 1)
+    {
+#pragma omp for schedule(static)
+        for (int k = 0; k < n_rows; ++k) row_of_made_[order_[k]] = k;
+        const int me = omp_get_thread_num(), size = omp_get_num_threads();
+        for (int t = me; t < team; t += size) {
+            const std::vector<ContactRow>& made = chunks_[t].value.rows;
+            const int* place = row_of_made_.data() + offset[t];
+            for (std::size_t q = 0; q < made.size(); ++q) rows_[place[q]] = made[q];
+        }
     }
     strip_sums_.assign(2 * strips, SweepSums{});
     strip_check_.assign(strips, 0.0);

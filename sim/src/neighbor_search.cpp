@@ -72,16 +72,16 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
         const int me = omp_get_thread_num(), size = omp_get_num_threads();
         for (int t = me; t < team; t += size) {
             const auto [first, last] = share(n_grains, t, team);
-            collect_pairs(cell, position, radius, gap_cutoff, first, last, chunk_pairs_[t]);
+            collect_pairs(cell, position, radius, gap_cutoff, first, last, chunk_pairs_[t].value);
         }
 #pragma omp barrier
 #pragma omp single
         {
-            for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunk_pairs_[t].size();
+            for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunk_pairs_[t].value.size();
             out.resize(offset[team]);
         }
         for (int t = me; t < team; t += size)
-            std::copy(chunk_pairs_[t].begin(), chunk_pairs_[t].end(), out.begin() + offset[t]);
+            std::copy(chunk_pairs_[t].value.begin(), chunk_pairs_[t].value.end(), out.begin() + offset[t]);
     }
 }
 

@@ -39,7 +39,7 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
     // blocks (the next rows while their grains are new to the block).
 #pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
     for (int s = 0; s < strips; ++s) {
-        std::vector<int>& cut = strip_lanes_[s];
+        std::vector<int>& cut = strip_lanes_[s].value;
         cut.clear();
         int k = schedule.begin(s);
         const int end = schedule.end(s);
@@ -63,7 +63,7 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
     // Where each strip's blocks begin, and each block's first row.
     strip_block_begin_.assign(strips + 1, 0);
     for (int s = 0; s < strips; ++s)
-        strip_block_begin_[s + 1] = strip_block_begin_[s] + static_cast<int>(strip_lanes_[s].size());
+        strip_block_begin_[s + 1] = strip_block_begin_[s] + static_cast<int>(strip_lanes_[s].value.size());
     const int n_blocks = strip_block_begin_[strips];
     blocks_.resize(n_blocks);
     gaps_.resize(n_blocks);
@@ -72,8 +72,8 @@ void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<Gra
     partial_rows_ = 0;
     for (int s = 0; s < strips; ++s) {
         int k = schedule.begin(s);
-        for (int q = 0; q < static_cast<int>(strip_lanes_[s].size()); ++q) {
-            const int b = strip_block_begin_[s] + q, lanes = strip_lanes_[s][q];
+        for (int q = 0; q < static_cast<int>(strip_lanes_[s].value.size()); ++q) {
+            const int b = strip_block_begin_[s] + q, lanes = strip_lanes_[s].value[q];
             block_lanes_[b] = lanes;
             block_first_row_[b] = k;
             if (lanes < kBlockLanes) partial_rows_ += lanes;

@@ -21,6 +21,7 @@
 #include "granular/sheared_cell.hpp"
 #include "granular/sweep_schedule.hpp"
 #include "granular/thread_policy.hpp"
+#include "granular/thread_share.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -178,7 +179,6 @@ private:
                    int strips, RowChunk& out) const;
 
     std::vector<ContactRow> rows_;
-    std::vector<ContactRow> scratch_;
     SweepSchedule schedule_;
     // 1/m, radius and R/I per grain, packed so that one update reads them
     // from one place.
@@ -224,7 +224,8 @@ private:
     // Row index of the k-th row made (the inverse of order_): the pair order.
     std::vector<int> row_of_made_;
     std::vector<int32_t> row_i_, row_j_;
-    std::vector<RowChunk> chunks_;  // one per thread of build()
+    std::vector<OwnLine<RowChunk>> chunks_;  // one per thread of build()
+    std::vector<std::size_t> chunk_offset_;  // the chunks' first rows, in made order
     int threads_ = 1;
     int min_pairs_per_thread_ = 2000;
     int build_team_ = 1;  // threads the last build() used (also for the blocks)

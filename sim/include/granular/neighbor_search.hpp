@@ -37,7 +37,7 @@ private:
                        int last, std::vector<CandidatePair>& out) const;
 
     std::vector<int32_t> cell_start_, cell_grains_, grain_cell_;
-    std::vector<std::vector<CandidatePair>> chunk_pairs_;  // one per thread
+    std::vector<OwnLine<std::vector<CandidatePair>>> chunk_pairs_;  // one per thread
     int n_[3] = {0, 0, 0};
     int threads_ = 1;
     int min_grains_per_thread_ = kMinGrainsPerThread;

@@ -22,6 +22,7 @@
 #include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/sweep_schedule.hpp"
+#include "granular/thread_share.hpp"
 #include "granular/vec3.hpp"
 
 #include <cstdint>
@@ -119,7 +120,7 @@ private:
     std::vector<int> block_lanes_;         // rows in each block (1..kBlockLanes)
     std::vector<int> block_first_row_;     // the block's first row in sweep order
     std::vector<int> strip_block_begin_;   // blocks of strip s: [begin[s], begin[s+1])
-    std::vector<std::vector<int>> strip_lanes_;  // build: rows per block, strip by strip
+    std::vector<OwnLine<std::vector<int>>> strip_lanes_;  // build: rows per block, strip by strip
     int partial_rows_ = 0;
 };
 

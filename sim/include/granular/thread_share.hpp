@@ -1,6 +1,7 @@
 #pragma once
 // How a loop's items are divided among the threads of a team.
 #include <algorithm>
+#include <cstddef>
 #include <utility>
 
 namespace granular {
@@ -24,5 +25,19 @@ constexpr int kMinGrainsPerThread = 256;
 inline int grain_team(int threads, int grains, int min_grains_per_thread = kMinGrainsPerThread) {
     return threads > 1 && grains >= min_grains_per_thread * threads ? threads : 1;
 }
+
+// Bytes of a cache line, the unit the cores pass between them.
+inline constexpr std::size_t kCacheLineBytes = 64;
+
+// A value that starts a cache line of its own, for data that the threads of
+// a team write side by side in one array (a vector's size and end pointer
+// change at every push): two threads' values on one line make every write
+// a transfer of the line between the cores ("false sharing"). Measured on
+// the rows' chunks of a contact build: 1.65 times the time per pair on two
+// threads, none once apart (2026-12-21).
+template <class T>
+struct alignas(kCacheLineBytes) OwnLine {
+    T value;
+};
 
 }  // namespace granular
