@@ -271,6 +271,10 @@ def study():
     # directions.
     runs += [("I0.0005_s13_g5_default", 5e-4, ["grains.seed=13"], "I0.0005_s13_g5_strict"),
              ("I0.0005_s13_g5_strict", 5e-4, STRICT_NUMERICS + ["grains.seed=13"], None)]
+    # ... and seed 14 (2026-12-21, night), a fourth pair, for the spread
+    # over seeds that the gamma = 5 ensemble rests on.
+    runs += [("I0.0005_s14_g5_default", 5e-4, ["grains.seed=14"], "I0.0005_s14_g5_strict"),
+             ("I0.0005_s14_g5_strict", 5e-4, STRICT_NUMERICS + ["grains.seed=14"], None)]
     # ... and a third realisation at I = 5e-2, where seed 11's Phi was -1.7 sigma.
     runs += [("I0.05_s13_default", 5e-2, ["grains.seed=13"], "I0.05_s13_strict"),
              ("I0.05_s13_strict", 5e-2, STRICT_NUMERICS + ["grains.seed=13"], None)]
@@ -394,10 +398,13 @@ def seed_ensembles():
              default_5e3 + [f"I0.005_s{s}_dt0.05" for s in seeds_16_17],
              strict_5e3 + [f"I0.005_s{s}_strict" for s in seeds_16_17]),
             # I = 5e-4 sheared to gamma = 5 (seed 11's strict run is
-            # I0.0005_strict), default and strict of seeds 11-13
+            # I0.0005_strict), default and strict of seeds 11-13, then 11-14
             (5e-4, "default, gamma = 5",
              ["I0.0005_s11_v080_default", "I0.0005_s12_g5_default", "I0.0005_s13_g5_default"],
-             ["I0.0005_strict", "I0.0005_s12_g5_strict", "I0.0005_s13_g5_strict"])]
+             ["I0.0005_strict", "I0.0005_s12_g5_strict", "I0.0005_s13_g5_strict"]),
+            (5e-4, "default, gamma = 5, four seeds",
+             ["I0.0005_s11_v080_default"] + [f"I0.0005_s{s}_g5_default" for s in (12, 13, 14)],
+             ["I0.0005_strict"] + [f"I0.0005_s{s}_g5_strict" for s in (12, 13, 14)])]
 
 
 def ensemble(summaries, key):
