@@ -105,11 +105,12 @@ void ContactSolver::make_rows(const ShearedCell& cell, const Grains& grains,
                              return e.i != q.i ? e.i < q.i : e.j < q.j;
                          }) -
         previous.begin());
+    const NearestImage nearest_image(cell);
     for (int k = first_pair; k < last_pair; ++k) {
         const int i = pairs[k].i, j = pairs[k].j;
         const Vec3& xi = grains.position[i];
         const Vec3& xj = grains.position[j];
-        const ImageShift image = cell.nearest_image(xi, xj);
+        const ImageShift image = nearest_image(xi, xj);
         const Vec3 d = cell.branch(xi, xj, image);
         const double ri = grains.radius[i], rj = grains.radius[j];
         const double reach = ri + rj + gap_cutoff;

@@ -29,6 +29,7 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
                                 double gap_cutoff, std::vector<CandidatePair>& out) {
     out.clear();
     const double L[3] = {cell.Lx, cell.Ly, cell.Lz};
+    const NearestImage nearest_image(cell);
     for (int d = 0; d < 3; ++d) {
         n_[d] = static_cast<int>(std::floor(L[d] / max_reach));
         // Three distinct cells per direction keep every pair found once and the
@@ -90,6 +91,7 @@ void NeighborSearch::collect_pairs(const ShearedCell& cell, const std::vector<Ve
                                    int first, int last, std::vector<CandidatePair>& out) const {
     out.clear();
     const double L[3] = {cell.Lx, cell.Ly, cell.Lz};
+    const NearestImage nearest_image(cell);
     for (int i = first; i < last; ++i) {
         const Vec3& xi = position[i];
         const int cy = cell_coordinate(xi.y(), L[1], n_[1]);
@@ -109,7 +111,7 @@ void NeighborSearch::collect_pairs(const ShearedCell& cell, const std::vector<Ve
                     for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
                         const int j = cell_grains_[s];
                         if (j <= i) continue;
-                        const ImageShift k = cell.nearest_image(xi, position[j]);
+                        const ImageShift k = nearest_image(xi, position[j]);
                         const Vec3 d = cell.branch(xi, position[j], k);
                         const double reach = radius[i] + radius[j] + gap_cutoff;
                         if (d.squaredNorm() < reach * reach) out.push_back({i, j, k});

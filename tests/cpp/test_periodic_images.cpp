@@ -208,3 +208,32 @@ TEST(NearestImage, NearestIntegerIsLround) {
     for (double x : xs)
         EXPECT_EQ(ShearedCell::nearest_integer(x), static_cast<int>(std::lround(x))) << x;
 }
+
+// NearestImage (multiplications by the inverse box lengths) finds the image
+// ShearedCell::nearest_image() (divisions) finds, also for separations a
+// hair from half a box, where the two quotients may round apart.
+TEST(NearestImage, MultipliedQuotientsGiveTheDividedImages) {
+    ShearedCell cell;
+    cell.Lx = 10.3;
+    cell.Ly = 21.7;
+    cell.Lz = 9.9;
+    cell.shear_offset = 3.1;
+    const NearestImage nearest(cell);
+    std::vector<double> fractions = {0.0, 0.25, 0.5, -0.5, 0.75, 1.0, -1.0, 1.5, -1.5};
+    for (int k = 0; k < 200; ++k) fractions.push_back(-1.9 + 3.8 * k / 199.0);
+    const double L[3] = {cell.Lx, cell.Ly, cell.Lz};
+    int cases = 0;
+    for (double f : fractions)
+        for (int axis = 0; axis < 3; ++axis) {
+            double d = f * L[axis];
+            for (int step = -3; step <= 3; ++step) {  // d and its neighbours in ulps
+                double e = d;
+                for (int s = 0; s < std::abs(step); ++s) e = std::nextafter(e, step > 0 ? 1e9 : -1e9);
+                Vec3 xi(1.2, 5.4, 3.3), xj = xi;
+                xj[axis] -= e;  // x_i - x_j = e along this axis
+                EXPECT_EQ(nearest(xi, xj), cell.nearest_image(xi, xj)) << "axis " << axis << " d " << e;
+                ++cases;
+            }
+        }
+    EXPECT_GT(cases, 4000);
+}

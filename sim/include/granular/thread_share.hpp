@@ -39,5 +39,6 @@ template <class T>
 struct alignas(kCacheLineBytes) OwnLine {
     T value;
 };
+static_assert(sizeof(OwnLine<char>) == kCacheLineBytes, "one value, one line");
 
 }  // namespace granular
