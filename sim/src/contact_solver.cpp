@@ -52,8 +52,9 @@ inline void apply_impulse(const ContactRow& c, const Vec3& dr, GrainMotion* m, c
 }
 
 // The grains' velocities and spins in the sweeps' layout (grain_motion.hpp),
-// and back, on `threads` threads.
-void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion, int threads = 1) {
+// with their 1/m and R/I from `lever`, and back, on `threads` threads.
+void pack_motion(const Grains& grains, const std::vector<GrainLever>& lever,
+                 std::vector<GrainMotion>& motion, int threads = 1) {
     const int n = static_cast<int>(grains.size());
     motion.resize(n);
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
@@ -61,8 +62,8 @@ void pack_motion(const Grains& grains, std::vector<GrainMotion>& motion, int thr
         GrainMotion& m = motion[i];
         velocity_of(m) = grains.velocity[i];
         spin_of(m) = grains.spin[i];
-        m.inv_mass = grains.inv_mass[i];
-        m.spin_gain = grains.radius[i] * grains.inv_inertia[i];  // as prepare_grain_data()
+        m.inv_mass = lever[i].inv_mass;
+        m.spin_gain = lever[i].spin_gain;
     }
 }
 
@@ -183,17 +184,11 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
 #pragma omp single
         {
             for (int t = 0; t < team; ++t) offset[t + 1] = offset[t] + chunks_[t].value.rows.size();
-            if (team == 1) {
-                std::swap(row_strip_, chunks_[0].value.strip);
-                std::swap(row_i_, chunks_[0].value.i);
-                std::swap(row_j_, chunks_[0].value.j);
-            } else {
-                row_strip_.resize(offset[team]);
-                row_i_.resize(offset[team]);
-                row_j_.resize(offset[team]);
-            }
+            row_strip_.resize(offset[team]);
+            row_i_.resize(offset[team]);
+            row_j_.resize(offset[team]);
         }
-        for (int t = me; t < team && team > 1; t += size) {
+        for (int t = me; t < team; t += size) {
             const RowChunk& c = chunks_[t].value;
             std::copy(c.strip.begin(), c.strip.end(), row_strip_.begin() + offset[t]);
             std::copy(c.i.begin(), c.i.end(), row_i_.begin() + offset[t]);
@@ -409,7 +404,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     }
     // From here to the end of the sweeps the grains move in motion_.
     const int grain_threads = grain_team(threads_, static_cast<int>(grains.size()));
-    pack_motion(grains, motion_, grain_threads);
+    pack_motion(grains, lever_, motion_, grain_threads);
     // Warm start: apply last step's impulses before sweeping.
     double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
@@ -597,7 +592,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
 double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains& grains) const {
     const double dilation_rate = cell.Ly_rate / cell.Ly;
     std::vector<GrainMotion> motion;
-    pack_motion(grains, motion);
+    pack_motion(grains, lever_, motion);
     double largest_change = 0.0, largest_impulse = 0.0;
     for (const ContactRow& c : rows_) {
         const Vec3 u = relative_velocity(c, motion.data(), lever_[c.i], lever_[c.j], dilation_rate);

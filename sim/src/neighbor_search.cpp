@@ -29,7 +29,6 @@ void NeighborSearch::find_pairs(const ShearedCell& cell, const std::vector<Vec3>
                                 double gap_cutoff, std::vector<CandidatePair>& out) {
     out.clear();
     const double L[3] = {cell.Lx, cell.Ly, cell.Lz};
-    const NearestImage nearest_image(cell);
     for (int d = 0; d < 3; ++d) {
         n_[d] = static_cast<int>(std::floor(L[d] / max_reach));
         // Three distinct cells per direction keep every pair found once and the

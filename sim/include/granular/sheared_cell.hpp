@@ -56,19 +56,6 @@ struct ShearedCell {
         return static_cast<int>(rounded);
     }
 
-    // nearest_integer(d / L) from d * (1 / L): the two quotients differ by
-    // a few ulps at most, so they round to the same integer unless they lie
-    // that close to a half-integer, where d / L itself is taken.
-    static int nearest_integer_of(double d, double inverse_L, double L) {
-        const double q = d * inverse_L;
-        if (std::abs(std::abs(q - std::trunc(q)) - 0.5) < kHalfIntegerGuard)
-            return nearest_integer(d / L);
-        return nearest_integer(q);
-    }
-    // Far wider than the few ulps by which the two quotients can differ
-    // (|q| < 2^20 here), and still almost never hit.
-    static constexpr double kHalfIntegerGuard = 1e-9;
-
     // Branch vector from the image k of j to i.
     Vec3 branch(const Vec3& xi, const Vec3& xj, const ImageShift& k) const {
         return xi - xj - image_offset(k);
@@ -103,20 +90,33 @@ struct ShearedCell {
 // ShearedCell::nearest_image() for many pairs in one box: the box's three
 // divisions per pair become multiplications by inverses made once (they
 // were a third of the cost of making a contact row). The same images, bit
-// for bit (ShearedCell::nearest_integer_of()).
+// for bit (see nearest_integer_of()).
 struct NearestImage {
     explicit NearestImage(const ShearedCell& cell)
         : cell_(cell), inverse_{1.0 / cell.Lx, 1.0 / cell.Ly, 1.0 / cell.Lz} {}
     ImageShift operator()(const Vec3& xi, const Vec3& xj) const {
         ImageShift k;
-        k.ky = ShearedCell::nearest_integer_of(xi.y() - xj.y(), inverse_[1], cell_.Ly);
+        k.ky = nearest_integer_of(xi.y() - xj.y(), inverse_[1], cell_.Ly);
         const double dx = xi.x() - xj.x() - k.ky * cell_.shear_offset;
-        k.kx = ShearedCell::nearest_integer_of(dx, inverse_[0], cell_.Lx);
-        k.kz = ShearedCell::nearest_integer_of(xi.z() - xj.z(), inverse_[2], cell_.Lz);
+        k.kx = nearest_integer_of(dx, inverse_[0], cell_.Lx);
+        k.kz = nearest_integer_of(xi.z() - xj.z(), inverse_[2], cell_.Lz);
         return k;
     }
 
 private:
+    // nearest_integer(d / L) from d * (1 / L): the two quotients differ by
+    // a few ulps at most, so they round to the same integer unless they lie
+    // that close to a half-integer, where d / L itself is taken.
+    static int nearest_integer_of(double d, double inverse_L, double L) {
+        const double q = d * inverse_L;
+        if (std::abs(std::abs(q - std::trunc(q)) - 0.5) < kHalfIntegerGuard)
+            return ShearedCell::nearest_integer(d / L);
+        return ShearedCell::nearest_integer(q);
+    }
+    // Far wider than the few ulps by which the two quotients can differ
+    // (|q| < 2^20 here), and still almost never hit.
+    static constexpr double kHalfIntegerGuard = 1e-9;
+
     const ShearedCell& cell_;
     double inverse_[3];
 };
