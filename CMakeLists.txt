@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_shear VERSION 0.7.1 LANGUAGES CXX)
+project(granular_shear VERSION 0.7.2 LANGUAGES CXX)
 
 # The simulator's version enters the pipeline's run hash: bump it whenever a
 # change alters results.
@@ -78,6 +78,8 @@ add_executable(granular-bench bench/solver_benchmark.cpp)
 target_link_libraries(granular-bench PRIVATE granular granular_warnings)
 add_executable(granular-convergence bench/convergence_study.cpp)
 target_link_libraries(granular-convergence PRIVATE granular granular_warnings)
+add_executable(granular-stall-trace bench/stall_trace.cpp)
+target_link_libraries(granular-stall-trace PRIVATE granular granular_warnings)
 
 option(GRANULAR_TESTS "Build the GoogleTest suite" ON)
 if(GRANULAR_TESTS)
@@ -86,6 +88,7 @@ if(GRANULAR_TESTS)
   include(GoogleTest)
   add_executable(granular-tests
     tests/cpp/test_contact_law.cpp
+    tests/cpp/test_contact_residual.cpp
     tests/cpp/test_two_sphere_contacts.cpp
     tests/cpp/test_periodic_images.cpp
     tests/cpp/test_conservation.cpp

@@ -95,6 +95,7 @@ void ContactSolver::make_rows(const ShearedCell& cell, const Grains& grains,
     out.strip.clear();
     out.i.clear();
     out.j.clear();
+    out.height.clear();
     if (first_pair >= last_pair) return;
     // Cursor into `previous` (sorted like the pairs): from the first entry
     // of the first pair on, so that a chunk matches what a pass over all
@@ -149,6 +150,7 @@ void ContactSolver::make_rows(const ShearedCell& cell, const Grains& grains,
         out.strip.push_back(strip_of(xi.z() - 0.5 * d.z(), cell.Lz, strips));
         out.i.push_back(i);
         out.j.push_back(j);
+        if (sweep_order_ == SweepOrder::Height) out.height.push_back(point_y);
     }
 }
 
@@ -187,16 +189,19 @@ void ContactSolver::build(const ShearedCell& cell, const Grains& grains,
             row_strip_.resize(offset[team]);
             row_i_.resize(offset[team]);
             row_j_.resize(offset[team]);
+            row_height_.resize(sweep_order_ == SweepOrder::Height ? offset[team] : 0);
         }
         for (int t = me; t < team; t += size) {
             const RowChunk& c = chunks_[t].value;
             std::copy(c.strip.begin(), c.strip.end(), row_strip_.begin() + offset[t]);
             std::copy(c.i.begin(), c.i.end(), row_i_.begin() + offset[t]);
             std::copy(c.j.begin(), c.j.end(), row_j_.begin() + offset[t]);
+            std::copy(c.height.begin(), c.height.end(), row_height_.begin() + offset[t]);
         }
     }
     schedule_rows(row_strip_, row_i_, row_j_, strips, schedule_,
-                  static_cast<int>(grains.size()), order_, team);
+                  static_cast<int>(grains.size()), order_, team,
+                  sweep_order_ == SweepOrder::Height ? &row_height_ : nullptr);
     const int n_rows = static_cast<int>(offset[team]);
     rows_.resize(n_rows);
     row_of_made_.resize(n_rows);
@@ -601,6 +606,28 @@ double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains
         largest_impulse = std::max(largest_impulse, c.impulse.norm());
     }
     return largest_impulse > 0.0 ? largest_change / largest_impulse : largest_change;
+}
+
+ContactResidual ContactSolver::velocity_residual(const ShearedCell& cell, const Grains& grains,
+                                                 std::vector<double>* per_row) const {
+    const double dilation_rate = cell.Ly_rate / cell.Ly;
+    pack_motion(grains, lever_, residual_motion_);
+    if (per_row) per_row->assign(rows_.size(), 0.0);
+    ContactResidual total;
+    for (std::size_t k = 0; k < rows_.size(); ++k) {
+        const ContactRow& c = rows_[k];
+        const Vec3 u = relative_velocity(c, residual_motion_.data(), lever_[c.i], lever_[c.j],
+                                         dilation_rate);
+        const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
+        const bool active = !c.impulse.isZero(0.0) || !r.isZero(0.0);
+        const double v = active ? velocity_of_correction(r - c.impulse, c.normal,
+                                                         c.law.inv_a_normal,
+                                                         c.law.inv_a_tangential)
+                                : 0.0;
+        total.add(v, active);
+        if (per_row) (*per_row)[k] = v;
+    }
+    return total;
 }
 
 void ContactSolver::export_warm_start(std::vector<WarmStartEntry>& out) const {

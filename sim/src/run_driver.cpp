@@ -19,8 +19,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 // 02: the frame writer's state follows the simulation's; 03: the count of
-// steps stopped by max_sweeps (0.7).
-constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '3'};
+// steps stopped by max_sweeps (0.7); 04: the capped shear steps and the
+// histogram of the velocity residual (0.7.2).
+constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '4'};
 
 std::string utc_now() {
     std::time_t t = std::time(nullptr);

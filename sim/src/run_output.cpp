@@ -113,7 +113,8 @@ std::string build_description() {
 
 std::string timeseries_csv(const Simulation& sim) {
     auto out = text_stream();
-    out << "t,gamma,Ly,phi,sxx,syy,szz,sxy,sxz,syz,inertia,contacts,sweeps,residual,max_overlap\n";
+    out << "t,gamma,Ly,phi,sxx,syy,szz,sxy,sxz,syz,inertia,contacts,sweeps,residual,max_overlap,"
+           "velocity_residual_rms,velocity_residual_max\n";
     const double d = sim.config().mean_diameter();
     for (const Sample& s : sim.samples()) {
         const Mat3& S = s.stress;
@@ -121,7 +122,8 @@ std::string timeseries_csv(const Simulation& sim) {
             << S(1, 1) << ',' << S(2, 2) << ',' << 0.5 * (S(0, 1) + S(1, 0)) << ','
             << 0.5 * (S(0, 2) + S(2, 0)) << ',' << 0.5 * (S(1, 2) + S(2, 1)) << ',' << s.inertia
             << ',' << s.contacts << ',' << s.sweeps << ',' << s.residual << ','
-            << s.max_overlap / d << '\n';
+            << s.max_overlap / d << ',' << s.velocity_residual_rms << ','
+            << s.velocity_residual_max << '\n';
     }
     return out.str();
 }
@@ -193,6 +195,28 @@ std::string summary_json(const Simulation& sim, const RunInfo& info) {
     j["shear_offset"] = sim.cell().shear_offset;
     j["max_overlap"] = sim.max_overlap_seen() / d;
     j["unconverged_steps"] = sim.unconverged_steps();
+    j["shear_steps"] = sim.shear_steps();
+    j["capped_shear_steps"] = sim.capped_shear_steps();
+    j["capped_fraction"] = sim.shear_steps() > 0 ? static_cast<double>(sim.capped_shear_steps()) /
+                                                       static_cast<double>(sim.shear_steps())
+                                                 : 0.0;
+    {
+        // The final velocity residual of the shear steps (units of
+        // gamma_dot d): quantiles over the steps of each step's rms and max
+        // over its contacts, read off a log histogram (upper bin edges).
+        const ResidualHistogram& h = sim.residual_histogram();
+        nlohmann::json dist;
+        for (const auto& [name, counts] :
+             {std::pair<const char*, const long long(&)[ResidualHistogram::kBins]>{"rms", h.rms},
+              {"max", h.max}}) {
+            dist[name] = {{"p50", ResidualHistogram::quantile(counts, 0.5)},
+                          {"p90", ResidualHistogram::quantile(counts, 0.9)},
+                          {"p99", ResidualHistogram::quantile(counts, 0.99)},
+                          {"p100", ResidualHistogram::quantile(counts, 1.0)}};
+        }
+        dist["units"] = "gamma_dot * mean diameter; upper edges of bins 10^0.25 wide";
+        j["velocity_residual"] = dist;
+    }
     j["mean_sweeps"] = sim.steps() > 0 ? sim.total_sweeps() / static_cast<double>(sim.steps()) : 0.0;
     j["steps"] = sim.steps();
     j["dt"] = sim.dt();

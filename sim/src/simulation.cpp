@@ -128,6 +128,35 @@ void Simulation::number_grains_by_height() {
     verlet_.invalidate();
 }
 
+double Simulation::residual_velocity_scale() const {
+    return shear_rate_ * config_.mean_diameter();
+}
+
+int ResidualHistogram::bin(double value) {
+    if (!(value > 0.0)) return 0;
+    const double x = (std::log10(value) - kLogMin) / kBinWidth;
+    if (!(x < kBins)) return kBins - 1;  // also +inf
+    return std::clamp(static_cast<int>(std::floor(x)), 0, kBins - 1);
+}
+
+void ResidualHistogram::add(double rms_value, double max_value) {
+    ++rms[bin(rms_value)];
+    ++max[bin(max_value)];
+}
+
+double ResidualHistogram::quantile(const long long (&counts)[kBins], double q) {
+    long long total = 0;
+    for (long long c : counts) total += c;
+    if (total == 0) return 0.0;
+    long long below = 0;
+    for (int b = 0; b < kBins; ++b) {
+        below += counts[b];
+        if (static_cast<double>(below) >= q * static_cast<double>(total))
+            return std::pow(10.0, kLogMin + kBinWidth * (b + 1));
+    }
+    return std::pow(10.0, kLogMin + kBinWidth * kBins);
+}
+
 StoppingCriterion Simulation::stopping_criterion() const {
     if (stopping_override_) return *stopping_override_;
     const NumericsConfig& n = config_.numerics;
@@ -175,6 +204,16 @@ StepReport Simulation::step(const StepControl& control) {
         const double cap = control.max_dilation_rate * cell_.Ly;
         cell_.Ly_rate = std::clamp(cell_.Ly_rate, -cap, cap);
     }
+    {
+        const ContactResidual r = solver_.velocity_residual(
+            cell_, grains_, record_row_residuals_ ? &row_residuals_ : nullptr);
+        const double scale = residual_velocity_scale();
+        report.velocity_residual_rms = r.rms() / scale;
+        report.velocity_residual_max = r.max / scale;
+        if (record_row_residuals_)
+            for (double& v : row_residuals_) v /= scale;
+    }
+    report.capped = !stats.converged;
     report.sweeps = stats.sweeps;
     report.residual = stats.residual;
     report.candidates = static_cast<int>(solver_.rows().size());
@@ -281,6 +320,11 @@ bool Simulation::advance() {
     acc_.Ly += cell_.Ly;
     acc_.sweeps += r.sweeps;
     acc_.residual = std::max(acc_.residual, r.residual);
+    acc_residual_sq_ += r.velocity_residual_rms * r.velocity_residual_rms;
+    acc_.velocity_residual_max = std::max(acc_.velocity_residual_max, r.velocity_residual_max);
+    ++shear_steps_;
+    if (r.capped) ++capped_shear_steps_;
+    residual_histogram_.add(r.velocity_residual_rms, r.velocity_residual_max);
     acc_.max_overlap = std::max(acc_.max_overlap, r.max_overlap);
     acc_.contacts = r.contacts;
     ++acc_steps_;
@@ -307,6 +351,7 @@ void Simulation::finish_sample() {
     s.phi /= n;
     s.Ly /= n;
     s.sweeps /= n;
+    s.velocity_residual_rms = std::sqrt(acc_residual_sq_ / n);
     const double syy = s.stress(1, 1);
     s.inertia = syy > 0.0 ? shear_rate_ * config_.mean_diameter() *
                                 std::sqrt(config_.grains.density / syy)
@@ -314,6 +359,7 @@ void Simulation::finish_sample() {
     samples_.push_back(s);
     acc_ = Sample{};
     acc_steps_ = 0;
+    acc_residual_sq_ = 0.0;
 }
 
 // ---- checkpoints: raw binary of the full state (same build only) ----
@@ -358,6 +404,9 @@ void Simulation::save(std::ostream& o) const {
     put(o, max_overlap_seen_);
     put(o, total_sweeps_);
     put(o, unconverged_steps_);
+    put(o, capped_shear_steps_);
+    put(o, shear_steps_);
+    put(o, residual_histogram_);
     put(o, next_sample_strain_);
     put(o, contact_updates);
     put(o, search_seconds);
@@ -400,6 +449,9 @@ void Simulation::load(std::istream& in) {
     get(in, max_overlap_seen_);
     get(in, total_sweeps_);
     get(in, unconverged_steps_);
+    get(in, capped_shear_steps_);
+    get(in, shear_steps_);
+    get(in, residual_histogram_);
     get(in, next_sample_strain_);
     get(in, contact_updates);
     get(in, search_seconds);
@@ -411,6 +463,7 @@ void Simulation::load(std::istream& in) {
     if (!in) throw std::runtime_error("checkpoint is truncated");
     acc_ = Sample{};
     acc_steps_ = 0;
+    acc_residual_sq_ = 0.0;
 }
 
 }  // namespace granular

@@ -88,7 +88,8 @@ void interleave(const int* rows, int n, const std::vector<int32_t>& gi,
 
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   int grains, std::vector<int>& order, int threads) {
+                   int grains, std::vector<int>& order, int threads,
+                   const std::vector<double>* key) {
     const int n = static_cast<int>(strip.size());
     schedule.strips = strips;
     schedule.window_conflicts = 0;
@@ -100,6 +101,14 @@ void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& gr
     {
         std::vector<int> fill(schedule.strip_begin.begin(), schedule.strip_begin.end() - 1);
         for (int k = 0; k < n; ++k) by_strip[fill[strip[k]]++] = k;
+    }
+    if (key) {
+        const std::vector<double>& y = *key;
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+        for (int s = 0; s < strips; ++s)
+            std::stable_sort(by_strip.begin() + schedule.strip_begin[s],
+                             by_strip.begin() + schedule.strip_begin[s + 1],
+                             [&y](int a, int b) { return y[a] < y[b]; });
     }
     order.resize(n);
     // Strips are ordered independently of each other, so threads may take

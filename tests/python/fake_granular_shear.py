@@ -35,7 +35,8 @@ SECTIONS = {
     "output": {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"},
 }
 TIMESERIES_COLUMNS = ["t", "gamma", "Ly", "phi", "sxx", "syy", "szz", "sxy", "sxz", "syz",
-                      "inertia", "contacts", "sweeps", "residual", "max_overlap"]
+                      "inertia", "contacts", "sweeps", "residual", "max_overlap",
+                      "velocity_residual_rms", "velocity_residual_max"]
 
 stop_requested = False
 

@@ -14,6 +14,7 @@
 //    contribution vanishes, so the solution is that of the fully sequential
 //    sweep.
 #include "granular/contact_law.hpp"
+#include "granular/contact_residual.hpp"
 #include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/neighbor_search.hpp"
@@ -127,6 +128,9 @@ public:
                      const StoppingCriterion& stop);
 
     void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+    // The order of the rows inside a strip (sweep_schedule.hpp), from the next build().
+    void set_sweep_order(SweepOrder order) { sweep_order_ = order; }
+    SweepOrder sweep_order() const { return sweep_order_; }
     // build() makes the rows (and solve() the vector blocks) with one thread
     // when there are fewer candidate pairs than this per thread: below, the
     // fork costs more than it saves.
@@ -154,6 +158,12 @@ public:
     // largest impulse: 0 at an exact fixed point (used by tests).
     double fixed_point_residual(const ShearedCell& cell, const Grains& grains) const;
 
+    // The velocity-space residual of the rows' impulses at the grains'
+    // velocities and the box's (contact_residual.hpp), in velocity units;
+    // per row (indexed like rows()) into `per_row` if given.
+    ContactResidual velocity_residual(const ShearedCell& cell, const Grains& grains,
+                                      std::vector<double>* per_row = nullptr) const;
+
 private:
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
                           double penetration_tolerance, bool track_overlap);
@@ -171,6 +181,7 @@ private:
         std::vector<ContactRow> rows;
         std::vector<int> strip;
         std::vector<int32_t> i, j;
+        std::vector<double> height;  // y of the contact point (SweepOrder::Height)
     };
     void make_rows(const ShearedCell& cell, const Grains& grains,
                    const std::vector<CandidatePair>& pairs, int first_pair, int last_pair,
@@ -219,11 +230,14 @@ private:
     // Scratch of list_strip_grains(): per parity, the strip touching each grain.
     std::vector<int> grain_strip_owner_;
     std::vector<double> strip_check_;
+    mutable std::vector<GrainMotion> residual_motion_;  // scratch of velocity_residual()
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
     // Row index of the k-th row made (the inverse of order_): the pair order.
     std::vector<int> row_of_made_;
     std::vector<int32_t> row_i_, row_j_;
+    std::vector<double> row_height_;
+    SweepOrder sweep_order_ = SweepOrder::Input;
     std::vector<OwnLine<RowChunk>> chunks_;  // one per thread of build()
     std::vector<std::size_t> chunk_offset_;  // the chunks' first rows, in made order
     int threads_ = 1;

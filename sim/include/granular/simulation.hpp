@@ -23,6 +23,10 @@ struct StepReport {
     Mat3 stress = Mat3::Zero();
     int sweeps = 0;
     double residual = 0.0;
+    bool capped = false;  // the iteration stopped at max_sweeps
+    // The velocity-space residual at the step's final velocities
+    // (contact_residual.hpp), in units of gamma_dot d (d the mean diameter).
+    double velocity_residual_rms = 0.0, velocity_residual_max = 0.0;
     int candidates = 0;
     int contacts = 0;
     double max_overlap = 0.0;
@@ -44,6 +48,23 @@ struct Sample {
     double inertia = 0;
     int contacts = 0;
     double sweeps = 0, residual = 0, max_overlap = 0;
+    // Velocity residual in units of gamma_dot d: the rms over the sample's
+    // steps and contacts, and the largest of any contact in the sample.
+    double velocity_residual_rms = 0, velocity_residual_max = 0;
+};
+
+// How the final velocity residuals of the shear steps are distributed: a
+// histogram of log10 of each step's rms and max (in units of gamma_dot d),
+// in bins of kResidualBinWidth from kResidualLogMin; values outside the range
+// go to the first and last bin.
+struct ResidualHistogram {
+    static constexpr double kLogMin = -8.0, kBinWidth = 0.25;
+    static constexpr int kBins = 48;  // up to 10^4
+    long long rms[kBins] = {}, max[kBins] = {};
+    static int bin(double value);
+    void add(double rms_value, double max_value);
+    // The value below which the fraction q of the steps lies (upper bin edge).
+    static double quantile(const long long (&counts)[kBins], double q);
 };
 
 class Simulation {
@@ -76,6 +97,16 @@ public:
     // Steps whose Gauss–Seidel iteration stopped at max_sweeps before its
     // stopping rule held (summary.json).
     long long unconverged_steps() const { return unconverged_steps_; }
+    // The same for the shear steps alone (the preparation apart), and their count.
+    long long capped_shear_steps() const { return capped_shear_steps_; }
+    long long shear_steps() const { return shear_steps_; }
+    const ResidualHistogram& residual_histogram() const { return residual_histogram_; }
+    // Per-row velocity residuals of the last step (indexed like
+    // solver().rows(), units of gamma_dot d), when asked for (diagnostics).
+    void record_row_residuals(bool on) { record_row_residuals_ = on; }
+    const std::vector<double>& row_residuals() const { return row_residuals_; }
+    // Velocity scale of the residual: gamma_dot times the mean diameter.
+    double residual_velocity_scale() const;
     long long steps() const { return steps_; }
     const ContactSolver& solver() const { return solver_; }
     // Impulses carried to the next step, labelled for the geometry after this
@@ -92,6 +123,8 @@ public:
     // criterion than the config's (the state, dt and warm start are kept).
     void set_stopping_criterion(const StoppingCriterion& stop) { stopping_override_ = stop; }
     StoppingCriterion stopping_criterion() const;
+    // For convergence studies: another order of the rows within a strip.
+    void set_sweep_order(SweepOrder order) { solver_.set_sweep_order(order); }
 
     // Timing totals (seconds) of the parts of a step.
     double search_seconds = 0.0, solve_seconds = 0.0, other_seconds = 0.0;
@@ -129,6 +162,11 @@ private:
     double time_ = 0.0, prep_time_ = 0.0, strain_ = 0.0;
     double max_overlap_seen_ = 0.0, total_sweeps_ = 0.0;
     long long unconverged_steps_ = 0;
+    long long capped_shear_steps_ = 0, shear_steps_ = 0;
+    ResidualHistogram residual_histogram_;
+    bool record_row_residuals_ = false;
+    std::vector<double> row_residuals_;
+    double acc_residual_sq_ = 0.0;  // sample in progress: sum over steps of rms^2
 
     // Accumulator of the sample in progress.
     Sample acc_;

@@ -43,13 +43,23 @@ int strip_count(double Lz, double reach);
 // Strip of a height z (any real z; periodic in Lz).
 int strip_of(double z, double Lz, int strips);
 
+// How the rows of a strip follow each other before the window rule.
+enum class SweepOrder {
+    Input,   // the order the rows were made in (the candidate pairs': grains by z)
+    Height,  // by the height y of the contact point: a forward sweep carries a
+             // change from the bottom of the cell to its top, a backward one
+             // back (y is the direction the normal stress crosses)
+};
+
 // From each row's strip and grains, the sweep order: order[k] is the input
 // row placed at position k. Rows of one strip are contiguous; within a strip
-// the input order is kept as far as the window rule allows.
+// the input order, or the order of `key` (stable), is kept as far as the
+// window rule allows.
 // `grains` bounds the grain indices; `threads` share the strips (the order
 // does not depend on it).
 void schedule_rows(const std::vector<int>& strip, const std::vector<int32_t>& grain_i,
                    const std::vector<int32_t>& grain_j, int strips, SweepSchedule& schedule,
-                   int grains, std::vector<int>& order, int threads = 1);
+                   int grains, std::vector<int>& order, int threads = 1,
+                   const std::vector<double>* key = nullptr);
 
 }  // namespace granular

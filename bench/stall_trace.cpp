@@ -1,0 +1,157 @@
+// Why does the Gauss–Seidel iteration stall? A trace of single steps
+// (BENCHMARKS.md, "The quasi-static solve").
+//
+// A packing is prepared and sheared with the simulator's default numerics to
+// a warm-up strain. At each traced state the same step is then solved from
+// the same warm start with exactly k sweeps, for k on a log grid; printed per
+// k: the velocity residual (rms, max, units of gamma_dot d) at the final
+// velocities, the impulse rule's sum|dR|/sum|R| of the last sweep, sigma_yy
+// and sigma_xy of the step, the contacts open / sticking / sliding, how many
+// changed state since the previous k, and where the largest residual sits.
+//
+// Usage: granular-stall-trace [key=value ...]
+//   grains=500 radius_min=1 radius_max=1 friction=0.5 inertia=5e-4
+//   warmup=0.05 states=2 max_sweeps=3000 acceleration=conjugate_gradient seed=5
+//   order=input (height: rows by the height of the contact within a strip)
+//   barostat=1 (0: the traced steps hold Ly fixed)
+//   set=section.key=value (passed to the config, repeatable)
+#include "granular/config.hpp"
+#include "granular/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+using namespace granular;
+
+namespace {
+
+enum class State { Open, Stick, Slide };
+
+std::vector<State> states_of(const ContactSolver& solver) {
+    std::vector<State> out;
+    out.reserve(solver.rows().size());
+    for (const ContactRow& c : solver.rows()) {
+        const double rn = c.impulse.dot(c.normal);
+        if (rn <= 0.0) {
+            out.push_back(State::Open);
+            continue;
+        }
+        const double rt = (c.impulse - rn * c.normal).norm();
+        out.push_back(rt < c.law.friction * rn * (1.0 - 1e-9) ? State::Stick : State::Slide);
+    }
+    return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::map<std::string, std::string> opt = {
+        {"grains", "500"},  {"radius_min", "1.0"}, {"radius_max", "1.0"},
+        {"friction", "0.5"}, {"inertia", "5e-4"},  {"warmup", "0.05"},
+        {"states", "2"},     {"max_sweeps", "3000"}, {"acceleration", "conjugate_gradient"},
+        {"seed", "5"},       {"stride", "25"}, {"barostat", "1"}, {"order", "input"}};
+    std::vector<std::string> overrides;
+    for (int a = 1; a < argc; ++a) {
+        const std::string arg = argv[a];
+        const auto eq = arg.find('=');
+        if (eq == std::string::npos) {
+            std::fprintf(stderr, "granular-stall-trace: expected key=value, got '%s'\n", argv[a]);
+            return 2;
+        }
+        const std::string key = arg.substr(0, eq), value = arg.substr(eq + 1);
+        if (key == "set") overrides.push_back(value);
+        else if (opt.count(key)) opt[key] = value;
+        else {
+            std::fprintf(stderr, "granular-stall-trace: unknown option '%s'\n", key.c_str());
+            return 2;
+        }
+    }
+    const std::string text =
+        "[grains]\ncount = " + opt["grains"] + "\nradius_min = " + opt["radius_min"] +
+        "\nradius_max = " + opt["radius_max"] + "\nseed = " + opt["seed"] +
+        "\n[contact]\nfriction = " + opt["friction"] + "\n[drive]\npressure = 1.0\ninertia = " +
+        opt["inertia"] + "\nstrain = 1000\n[numerics]\npreparation_time = 40\n";
+    Config cfg;
+    try {
+        cfg = parse_config(text, "stall-trace", overrides);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "granular-stall-trace: %s\n", e.what());
+        return 2;
+    }
+    const double warmup = std::stod(opt["warmup"]);
+    const int n_states = std::stoi(opt["states"]);
+    const int max_sweeps = std::stoi(opt["max_sweeps"]);
+    const int stride = std::stoi(opt["stride"]);
+    Simulation sim(cfg);
+    std::fprintf(stderr, "stall-trace: preparing ...\n");
+    while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+    std::fprintf(stderr, "stall-trace: shearing to %.3f ...\n", warmup);
+    while (sim.strain() < warmup) sim.advance();
+    std::printf("# %s\n# default numerics: %lld of %lld shear steps capped, %.1f sweeps per step\n",
+                text.c_str(), sim.capped_shear_steps(), sim.shear_steps(),
+                sim.total_sweeps() / std::max<long long>(sim.steps(), 1));
+
+    std::vector<int> grid;
+    for (double k = 1; k <= max_sweeps; k = std::max(k + 1, std::round(k * 1.25)))
+        grid.push_back(static_cast<int>(k));
+    for (int s = 0; s < n_states; ++s) {
+        for (int t = 0; t < stride; ++t) sim.advance();
+        std::printf("\n## state %d (strain %.4f)\n", s + 1, sim.strain());
+        std::printf("| sweeps | rms r | max r | dR/R | syy | sxy/syy | open | stick | slide | "
+                    "changed | y/Ly of max r | state of max r | share of r^2 in top 1%% |\n"
+                    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        std::vector<State> previous;
+        for (int k : grid) {
+            Simulation trial = sim;
+            StoppingCriterion stop;
+            stop.rule = StoppingRule::Impulse;
+            stop.impulse_tolerance = 0.0;  // never met: exactly k sweeps
+            stop.max_sweeps = k;
+            stop.conjugate_gradient = opt["acceleration"] == "conjugate_gradient";
+            trial.set_stopping_criterion(stop);
+            trial.record_row_residuals(true);
+            if (opt["order"] == "height") trial.set_sweep_order(SweepOrder::Height);
+            const Grains before = trial.grains();
+            const ShearedCell cell_before = trial.cell();
+            StepControl control;
+            control.barostat = opt["barostat"] != "0";  // 0: Ly held fixed in the traced step
+            const StepReport r = trial.step(control);
+            const std::vector<State> st = states_of(trial.solver());
+            int counts[3] = {0, 0, 0}, changed = 0;
+            for (std::size_t q = 0; q < st.size(); ++q) {
+                ++counts[static_cast<int>(st[q])];
+                if (!previous.empty() && previous[q] != st[q]) ++changed;
+            }
+            previous = st;
+            const std::vector<double>& res = trial.row_residuals();
+            std::size_t worst = 0;
+            for (std::size_t q = 1; q < res.size(); ++q)
+                if (res[q] > res[worst]) worst = q;
+            std::vector<double> sq(res.size());
+            double total = 0.0;
+            for (std::size_t q = 0; q < res.size(); ++q) total += (sq[q] = res[q] * res[q]);
+            std::sort(sq.begin(), sq.end(), std::greater<>());
+            double top = 0.0;
+            for (std::size_t q = 0; q < std::max<std::size_t>(1, sq.size() / 100); ++q) top += sq[q];
+            double y_worst = 0.0;
+            const char* state_worst = "-";
+            if (!res.empty()) {
+                const ContactRow& c = trial.solver().rows()[worst];
+                y_worst = before.position[c.j].y() / cell_before.Ly;
+                state_worst = st[worst] == State::Open ? "open"
+                              : st[worst] == State::Stick ? "stick" : "slide";
+            }
+            std::printf("| %d | %.3g | %.3g | %.3g | %.5f | %.5f | %d | %d | %d | %d | %.2f | %s | %.2f |\n",
+                        k, r.velocity_residual_rms, r.velocity_residual_max, r.residual,
+                        r.stress(1, 1), r.stress(1, 0) / r.stress(1, 1), counts[0], counts[1],
+                        counts[2], changed, y_worst, state_worst, total > 0 ? top / total : 0.0);
+            std::fflush(stdout);
+        }
+    }
+    return 0;
+}
