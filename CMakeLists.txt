@@ -100,6 +100,7 @@ if(GRANULAR_TESTS)
     tests/cpp/test_stress_tensor.cpp
     tests/cpp/test_config.cpp
     tests/cpp/test_finite_output.cpp
+    tests/cpp/test_finite_state.cpp
     tests/cpp/test_observables.cpp
     tests/cpp/test_sheared_packing.cpp
     tests/cpp/test_solver_engine.cpp

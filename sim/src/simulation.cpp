@@ -9,6 +9,8 @@
 #include <cmath>
 #include <istream>
 #include <ostream>
+#include <stdexcept>
+#include <string>
 
 namespace granular {
 namespace {
@@ -81,6 +83,24 @@ Simulation::Simulation(const Config& config, Grains grains, ShearedCell cell)
     barostat_.target_pressure = config_.drive.pressure;
     if (config_.numerics.preparation_time <= 0.0) phase_ = Phase::Shear;
     next_sample_strain_ = config_.output.sample_strain;
+    require_finite_state(all_finite(grains_) && std::isfinite(cell_.Ly) &&
+                             std::isfinite(cell_.Ly_rate) && std::isfinite(cell_.shear_offset),
+                         "initial state");
+}
+
+bool Simulation::all_finite(const Grains& grains) {
+    for (std::size_t i = 0; i < grains.size(); ++i)
+        if (!grains.position[i].allFinite() || !grains.velocity[i].allFinite() ||
+            !grains.spin[i].allFinite())
+            return false;
+    return true;
+}
+
+void Simulation::require_finite_state(bool finite, const char* what) const {
+    if (finite) return;
+    throw std::runtime_error("the state is not finite (" + std::string(what) + ") at step " +
+                             std::to_string(steps_) + ", strain " + std::to_string(strain_) +
+                             ": the run blew up; nothing after this step is written");
 }
 
 double Simulation::margin() const {
@@ -221,6 +241,9 @@ StepReport Simulation::step(const StepControl& control) {
     // the rows, which the others do not write, so with two threads it is
     // made side by side with them.
     const int team = grain_team(solver_.threads(), static_cast<int>(grains_.size()));
+    // The momentum sum of the drift sees every velocity (a non-finite one
+    // makes it non-finite); the residual above sees every contact's spins.
+    bool drift_finite = true;
 #pragma omp parallel sections num_threads(team) if (team > 1)
     {
 #pragma omp section
@@ -239,6 +262,7 @@ StepReport Simulation::step(const StepControl& control) {
                 m_total += m;
             }
             const Vec3 drift = p / m_total;
+            drift_finite = drift.allFinite();
             for (Vec3& v : grains_.velocity) v -= drift;
             report.max_overlap = solver_.max_overlap();
             if (control.measure_stress) {
@@ -255,6 +279,9 @@ StepReport Simulation::step(const StepControl& control) {
         }
     }
 
+    require_finite_state(drift_finite && std::isfinite(report.velocity_residual_rms) &&
+                             std::isfinite(cell_.Ly_rate) && std::isfinite(cell_.Ly),
+                         "velocities after the contact solve");
     // Positions: explicit update with the new velocities (Moreau–Jean with
     // theta = 1); y follows the box affinely.
     const ShearedCell cell_before = cell_;
@@ -267,13 +294,16 @@ StepReport Simulation::step(const StepControl& control) {
     const int offset_wraps = cell_.advance_offset(dt_);
     const int n = static_cast<int>(grains_.size());
     std::vector<WrapCount> wraps(grains_.size());
-#pragma omp parallel for num_threads(team) schedule(static) if (team > 1)
+    double moved_sum = 0.0;  // sum of the new coordinates: finite iff each one is
+#pragma omp parallel for num_threads(team) schedule(static) if (team > 1) reduction(+ : moved_sum)
     for (int i = 0; i < n; ++i) {
         Vec3& x = grains_.position[i];
         x += dt_ * grains_.velocity[i];
         x.y() *= stretch;
+        moved_sum += x.sum();
         wraps[i] = cell_.wrap(x, grains_.velocity[i]);
     }
+    require_finite_state(std::isfinite(moved_sum), "positions after the move");
     verlet_.advance(cell_before, grains_, dt_, Ly_new, team);
     relabel(warm_, wraps, offset_wraps);
     report.other_seconds = seconds_since(t_other);
@@ -439,6 +469,7 @@ void Simulation::load(std::istream& in) {
     grains_.position = std::move(position);
     grains_.velocity = std::move(velocity);
     grains_.spin = std::move(spin);
+    if (!all_finite(grains_)) throw std::runtime_error("checkpoint is corrupt (a non-finite grain)");
     verlet_.invalidate();
     get_vec(in, warm_);
     get(in, phase_);

@@ -64,8 +64,12 @@ struct ShearedCell {
     // Bring a grain back into [0,L) in every direction. Crossing y = Ly moves it
     // to the bottom with x -= shear_offset and v_x -= v_shear (and the reverse),
     // so its position and velocity relative to its neighbours are unchanged.
+    // A non-finite coordinate is left as it is (the loops below would never
+    // end on one); Simulation::step refuses such a state before it moves
+    // any grain, so this guard never changes a result.
     WrapCount wrap(Vec3& x, Vec3& v) const {
         WrapCount w{0, 0, 0};
+        if (!std::isfinite(x.x()) || !std::isfinite(x.y()) || !std::isfinite(x.z())) return w;
         while (x.y() >= Ly) { x.y() -= Ly; x.x() -= shear_offset; v.x() -= v_shear; --w[1]; }
         while (x.y() < 0.0) { x.y() += Ly; x.x() += shear_offset; v.x() += v_shear; ++w[1]; }
         const double fx = std::floor(x.x() / Lx);

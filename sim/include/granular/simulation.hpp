@@ -138,6 +138,11 @@ public:
     void load(std::istream& in);
 
 private:
+    // Ends the run with a one-line error (std::runtime_error) naming the
+    // step when `finite` is false: a blown-up state must fail, not hang.
+    void require_finite_state(bool finite, const char* what) const;
+    // Every coordinate, velocity and spin finite (at construction and load).
+    static bool all_finite(const Grains& grains);
     void finish_sample();
     double margin() const;
     void number_grains_by_height();
