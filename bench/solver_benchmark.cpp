@@ -22,7 +22,8 @@
 // its own strips between barriers), and on a shared host one core may be
 // slower than the other for minutes at a time. After the table, the
 // default numerics run on one thread pinned to each processor, both at
-// once, and each core's wall seconds per unit strain are printed.
+// once, and each core's wall seconds per unit strain are printed. Last, the
+// quasi-static targets (quasi_static_targets below).
 #include "granular/config.hpp"
 #include "granular/simulation.hpp"
 #include "granular/thread_policy.hpp"
@@ -137,6 +138,70 @@ std::string core_balance(const std::string& text, const Grains& grains, const Sh
 
 int run(int argc, char** argv);
 
+// The quasi-static solve (BENCHMARKS.md, "The quasi-static solve"): at the
+// paper's I = 5e-4, one thread, each case prepared, sheared to a strain of
+// 0.05 with the default numerics and measured over the next `steps` steps:
+// the share of steps stopped by max_sweeps, the sweeps per step, and the
+// median over the steps of the velocity residual's rms (units of
+// gamma_dot d), against the targets of the quasi-static issue. The strain
+// is short of the steady state: the numbers show where the solve stands,
+// they are not the steady-state values. The residual is read off the
+// histogram of summary.json (upper edges of bins 10^0.25 wide).
+struct QuasiStaticCase {
+    const char* label;
+    std::string config;
+    double max_capped_share;  // target (fraction of the shear steps); < 0: none
+    double max_sweeps_per_step;
+};
+
+std::string quasi_static_targets(int steps) {
+    auto text = [](int n, double r_max, double mu) {
+        return "[grains]\ncount = " + std::to_string(n) +
+               "\nradius_min = 1.0\nradius_max = " + std::to_string(r_max) +
+               "\nseed = 5\n[contact]\nfriction = " + std::to_string(mu) +
+               "\n[drive]\npressure = 1.0\ninertia = 5e-4\nstrain = 1000\ntransient = 0\n"
+               "[numerics]\npreparation_time = 40\n[output]\nlayers = " +
+               std::to_string(std::clamp(n / 8, 1, 40)) + "\n";
+    };
+    const std::vector<QuasiStaticCase> cases = {
+        {"N = 500 equal, mu = 0.5", text(500, 1.0, 0.5), 0.01, 150},
+        {"N = 1000 poly, mu = 0.1", text(1000, 1.3, 0.1), -1, 80},
+        {"N = 1000 poly, mu = 0.2", text(1000, 1.3, 0.2), -1, 80},
+    };
+    std::string out =
+        "Quasi-static solve, I = 5e-4, one thread (after a strain of 0.05; not steady):\n\n"
+        "| case | steps | capped | target | sweeps/step | target | median rms residual "
+        "(gamma_dot d) | met |\n|---|---|---|---|---|---|---|---|\n";
+    for (const QuasiStaticCase& c : cases) {
+        std::fprintf(stderr, "bench: quasi-static, %s ...\n", c.label);
+        Simulation sim(parse_config(c.config, "benchmark"));
+        sim.set_threads(1);
+        while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+        while (sim.strain() < 0.05) sim.advance();
+        const long long capped0 = sim.capped_shear_steps(), shear0 = sim.shear_steps();
+        const long long steps0 = sim.steps();
+        const double sweeps0 = sim.total_sweeps();
+        const ResidualHistogram before = sim.residual_histogram();
+        while (sim.shear_steps() - shear0 < steps) sim.advance();
+        ResidualHistogram measured = sim.residual_histogram();
+        for (int b = 0; b < ResidualHistogram::kBins; ++b) measured.rms[b] -= before.rms[b];
+        const double capped =
+            static_cast<double>(sim.capped_shear_steps() - capped0) / static_cast<double>(steps);
+        const double sweeps = (sim.total_sweeps() - sweeps0) / static_cast<double>(sim.steps() - steps0);
+        const bool met = (c.max_capped_share < 0.0 || capped <= c.max_capped_share) &&
+                         sweeps <= c.max_sweeps_per_step;
+        char target[32] = "-";
+        if (c.max_capped_share >= 0.0)
+            std::snprintf(target, sizeof target, "<= %.0f %%", 100.0 * c.max_capped_share);
+        char line[400];
+        std::snprintf(line, sizeof line, "| %s | %d | %.1f %% | %s | %.0f | <= %.0f | <= %.2g | %s |\n",
+                      c.label, steps, 100.0 * capped, target, sweeps, c.max_sweeps_per_step,
+                      ResidualHistogram::quantile(measured.rms, 0.5), met ? "yes" : "no");
+        out += line;
+    }
+    return out;
+}
+
 int main(int argc, char** argv) {
     granular::reexec_with_spinning_threads(argv);  // the 2-thread variants
     try {
@@ -231,5 +296,11 @@ int run(int argc, char** argv) {
         }
     }
     if (!balance.empty()) std::printf("\n%s", balance.c_str());
+    // GRANULAR_BENCH_QUASI_STATIC=0 leaves the quasi-static section out.
+    const char* quasi_env = std::getenv("GRANULAR_BENCH_QUASI_STATIC");
+    if (!quasi_env || std::string(quasi_env) != "0") {
+        const char* qs_steps = std::getenv("GRANULAR_BENCH_QUASI_STATIC_STEPS");
+        std::printf("\n%s", quasi_static_targets(qs_steps ? std::atoi(qs_steps) : 400).c_str());
+    }
     return 0;
 }
