@@ -43,6 +43,17 @@ Stack stack(const std::vector<Vec3>& velocities, double mu,
     return s;
 }
 
+// A 250-grain packing to be prepared and sheared to a strain of 0.02.
+Simulation short_shear(double friction, double inertia, int max_sweeps) {
+    const std::string text =
+        "[grains]\ncount = 250\nradius_min = 1.0\nradius_max = 1.3\nseed = 4\n"
+        "[contact]\nfriction = " + std::to_string(friction) +
+        "\n[drive]\npressure = 1.0\ninertia = " + std::to_string(inertia) +
+        "\nstrain = 0.02\ntransient = 0\n[numerics]\npreparation_time = 20\nmax_sweeps = " +
+        std::to_string(max_sweeps) + "\n[output]\nlayers = 10\nsample_strain = 0.005\n";
+    return Simulation(parse_config(text, "test"));
+}
+
 // The normal of a row (i below j) points from j to i: -y.
 const Vec3 kDown(0.0, -1.0, 0.0);
 
@@ -120,11 +131,7 @@ TEST(ContactResidual, OpenRowsDoNotDiluteTheRms) {
 // A step stopped by max_sweeps is counted as capped (and a shear step as a
 // capped shear step), and summary.json reports the capped fraction.
 TEST(ContactResidual, CappedShearStepsAreCountedAndReported) {
-    const std::string text =
-        "[grains]\ncount = 250\nradius_min = 1.0\nradius_max = 1.3\nseed = 4\n"
-        "[contact]\nfriction = 0.5\n[drive]\npressure = 1.0\ninertia = 1e-2\nstrain = 0.02\ntransient = 0\n"
-        "[numerics]\npreparation_time = 20\nmax_sweeps = 3\n[output]\nlayers = 10\nsample_strain = 0.005\n";
-    Simulation sim(parse_config(text, "test"));
+    Simulation sim = short_shear(0.5, 1e-2, 3);
     while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
     const long long prepared = sim.unconverged_steps();
     EXPECT_EQ(sim.shear_steps(), 0);
@@ -146,11 +153,7 @@ TEST(ContactResidual, CappedShearStepsAreCountedAndReported) {
 
 // The same run with enough sweeps: no shear step capped.
 TEST(ContactResidual, ConvergedShearStepsAreNotCapped) {
-    const std::string text =
-        "[grains]\ncount = 250\nradius_min = 1.0\nradius_max = 1.3\nseed = 4\n"
-        "[contact]\nfriction = 0.2\n[drive]\npressure = 1.0\ninertia = 2e-2\nstrain = 0.02\ntransient = 0\n"
-        "[numerics]\npreparation_time = 20\nmax_sweeps = 5000\n[output]\nlayers = 10\nsample_strain = 0.005\n";
-    Simulation sim(parse_config(text, "test"));
+    Simulation sim = short_shear(0.2, 2e-2, 5000);
     while (sim.phase() != Simulation::Phase::Done) sim.advance();
     EXPECT_GT(sim.shear_steps(), 0);
     EXPECT_EQ(sim.capped_shear_steps(), 0);
