@@ -96,15 +96,48 @@ int main(int argc, char** argv) {
                 text.c_str(), sim.capped_shear_steps(), sim.shear_steps(),
                 sim.total_sweeps() / std::max<long long>(sim.steps(), 1));
 
-    std::vector<int> grid;
+    std::vector<int> grid = {0};  // 0: the warm start alone
     for (double k = 1; k <= max_sweeps; k = std::max(k + 1, std::round(k * 1.25)))
         grid.push_back(static_cast<int>(k));
     for (int s = 0; s < n_states; ++s) {
         for (int t = 0; t < stride; ++t) sim.advance();
         std::printf("\n## state %d (strain %.4f)\n", s + 1, sim.strain());
-        std::printf("| sweeps | rms r | max r | dR/R | syy | sxy/syy | open | stick | slide | "
-                    "changed | y/Ly of max r | state of max r | share of r^2 in top 1%% |\n"
-                    "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        // How much a step's own change undoes: the residual at the end of
+        // one step (default, or solved to 1e-10 within 30000 sweeps), then
+        // at the warm start of the next, and of the one after that.
+        for (const bool strict : {false, true}) {
+            Simulation a = sim;
+            StoppingCriterion tight = a.stopping_criterion();
+            tight.impulse_tolerance = 1e-10;
+            tight.max_sweeps = 30000;
+            if (strict) a.set_stopping_criterion(tight);
+            const StepReport end = a.step(StepControl{});
+            Simulation b = a;
+            StoppingCriterion none;
+            none.max_sweeps = 0;
+            b.set_stopping_criterion(none);
+            const StepReport next = b.step(StepControl{});
+            const std::vector<Vec3> v_before = a.grains().velocity;
+            const StepReport end2 = a.step(StepControl{});
+            double dv2 = 0.0;
+            for (std::size_t g = 0; g < v_before.size(); ++g)
+                dv2 += (a.grains().velocity[g] - v_before[g]).squaredNorm();
+            const double dv_rms = std::sqrt(dv2 / v_before.size()) / a.residual_velocity_scale();
+            a.set_stopping_criterion(none);
+            const StepReport next2 = a.step(StepControl{});
+            std::printf("%s step: %d sweeps, rms residual %.3g at its end; warm start of the "
+                        "next step %.3g; that step %d sweeps to %.3g (grain velocities change by "
+                        "%.3g rms over it), warm start after it %.3g\n",
+                        strict ? "strict" : "default", end.sweeps, end.velocity_residual_rms,
+                        next.velocity_residual_rms, end2.sweeps, end2.velocity_residual_rms,
+                        dv_rms, next2.velocity_residual_rms);
+        }
+        std::printf("\n");
+        auto header = [] {
+            std::printf("| sweeps | rms r | max r | dR/R | syy | sxy/syy | open | stick | slide | "
+                        "changed | y/Ly of max r | state of max r | share of r^2 in top 1%% |\n"
+                        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        };
         std::vector<State> previous;
         for (int k : grid) {
             Simulation trial = sim;
@@ -129,6 +162,19 @@ int main(int argc, char** argv) {
             }
             previous = st;
             const std::vector<double>& res = trial.row_residuals();
+            if (k == 0) {
+                // Where the warm start's residual sits, by the state the
+                // warm start gives each contact.
+                double share[3] = {0, 0, 0}, total_sq = 0.0;
+                for (std::size_t q = 0; q < st.size(); ++q) {
+                    share[static_cast<int>(st[q])] += res[q] * res[q];
+                    total_sq += res[q] * res[q];
+                }
+                std::printf("warm start: share of r^2 on contacts it leaves open %.2f, sticking "
+                            "%.2f, sliding %.2f (counts %d / %d / %d)\n\n",
+                            share[0] / total_sq, share[1] / total_sq, share[2] / total_sq,
+                            counts[0], counts[1], counts[2]);
+            }
             std::size_t worst = 0;
             for (std::size_t q = 1; q < res.size(); ++q)
                 if (res[q] > res[worst]) worst = q;
@@ -146,6 +192,8 @@ int main(int argc, char** argv) {
                 state_worst = st[worst] == State::Open ? "open"
                               : st[worst] == State::Stick ? "stick" : "slide";
             }
+            if (k == 1) header();
+            if (k == 0) continue;
             std::printf("| %d | %.3g | %.3g | %.3g | %.5f | %.5f | %d | %d | %d | %d | %.2f | %s | %.2f |\n",
                         k, r.velocity_residual_rms, r.velocity_residual_max, r.residual,
                         r.stress(1, 1), r.stress(1, 0) / r.stress(1, 1), counts[0], counts[1],
