@@ -416,6 +416,57 @@ inline void prefetch_grains(const RowBlocks::Block& b, const GrainMotion* m) {
     }
 }
 
+namespace {
+
+// The local solve of the rows of one register of a block (lanes o ...
+// o + L::kWidth - 1) at the grains' current velocities: the contact law of
+// ContactLaw::update, lane by lane. Used by the sweep, which applies dr, and
+// by the residual, which only measures it.
+struct LaneSolve {
+    GrainLanes gi, gj;
+    V3 n, r_new, dr;
+    V un;  // normal relative velocity
+    L::M pushing_mask;  // lanes where r_new is not zero
+};
+
+inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o, const V3& impulse,
+                             const GrainMotion* motion, V dilation) {
+    LaneSolve s;
+    s.n = load3(b.nx + o, b.ny + o, b.nz + o);
+    s.gi = gather(motion, b.i + o);
+    s.gj = gather(motion, b.j + o);
+    const V3& n = s.n;
+    const V3 &vi = s.gi.v, &wi = s.gi.w, &vj = s.gj.v, &wj = s.gj.w;
+    // Relative velocity of the contact points (as relative_velocity()).
+    V3 u = sub(vi, vj);
+    u.x = L::sub(u.x, L::load(b.image_vx + o));
+    u.y = L::fmadd(dilation, L::load(b.branch_y + o), u.y);
+    const V3 lever_spin =
+        add_scaled(scale(wi, L::load(b.radius_i + o)), L::load(b.radius_j + o), wj);
+    u = sub(u, cross(lever_spin, n));
+    const V zero = L::set1(0.0), one = L::set1(1.0);
+    s.un = dot(u, n);
+    const V rn_old = dot(impulse, n);
+    const V rn = L::fnmadd(L::add(s.un, L::load(b.gap_rate + o)), L::load(b.inv_a_normal + o),
+                           rn_old);
+    V3 rt = sub(sub_scaled(impulse, rn_old, n),
+                scale(sub_scaled(u, s.un, n), L::load(b.inv_a_tangential + o)));
+    const V rt_norm2 = dot(rt, rt);
+    const V limit = L::mul(L::load(b.friction + o), rn);
+    const auto sliding = L::greater(rt_norm2, L::mul(limit, limit));
+    // Unselected lanes may divide by zero; the selection drops them.
+    const V shrink = L::select(sliding, L::div(limit, L::sqrt(rt_norm2)), one);
+    rt = scale(rt, shrink);
+    s.pushing_mask = L::greater(rn, zero);
+    const V3 candidate = add_scaled(rt, rn, n);
+    s.r_new = {L::keep(s.pushing_mask, candidate.x), L::keep(s.pushing_mask, candidate.y),
+               L::keep(s.pushing_mask, candidate.z)};
+    s.dr = sub(s.r_new, impulse);
+    return s;
+}
+
+}  // namespace
+
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInputs& in,
                                   GrainMotion* motion) {
@@ -423,7 +474,6 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
     const V dilation = L::set1(in.dilation_rate);
     const V dt = L::set1(in.dt);
     const V zero = L::set1(0.0);
-    const V one = L::set1(1.0);
     const V tolerance = L::set1(in.penetration_tolerance);
     const V slack = L::set1(kCorrectedOverlapSlack * in.penetration_tolerance);
     V d_syy = zero, d_sxy = zero, abs_change = zero, abs_impulse = zero;
@@ -444,7 +494,6 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
         for (int part = 0; part * L::kWidth < block_lanes_[k]; ++part) {
             const int o = part * L::kWidth;  // first lane of this part
             const int lanes = std::min(L::kWidth, block_lanes_[k] - o);
-            const V3 n = load3(b.nx + o, b.ny + o, b.nz + o);
             V3 impulse = load3(b.rx + o, b.ry + o, b.rz + o);
             if constexpr (kConjugate) {
                 // The conjugate-gradient move of the impulses (ContactSolver::solve).
@@ -453,50 +502,28 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
                        add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
                 impulse = add(impulse, move);
             }
-            const GrainLanes gi = gather(motion, b.i + o);
-            const GrainLanes gj = gather(motion, b.j + o);
-            const V3 &vi = gi.v, &wi = gi.w, &vj = gj.v, &wj = gj.w;
+            const LaneSolve ls = solve_lanes(b, o, impulse, motion, dilation);
+            const V3& n = ls.n;
+            const GrainLanes &gi = ls.gi, &gj = ls.gj;
             const V branch_y = L::load(b.branch_y + o);
-            // Relative velocity of the contact points (as relative_velocity()).
-            V3 u = sub(vi, vj);
-            u.x = L::sub(u.x, L::load(b.image_vx + o));
-            u.y = L::fmadd(dilation, branch_y, u.y);
-            const V3 lever_spin =
-                add_scaled(scale(wi, L::load(b.radius_i + o)), L::load(b.radius_j + o), wj);
-            u = sub(u, cross(lever_spin, n));
-            // The local solve (ContactLaw::update), lane by lane.
-            const V un = dot(u, n);
-            const V rn_old = dot(impulse, n);
-            const V gap_rate = L::load(b.gap_rate + o);
-            const V rn = L::fnmadd(L::add(un, gap_rate), L::load(b.inv_a_normal + o), rn_old);
             if constexpr (kTrackOverlap) {
                 // excess_overlap(): overlap after the step beyond what is allowed.
                 const V gap = L::load(gaps_[k].gap + o);
-                const V overlap_after = L::sub(zero, L::fmadd(dt, un, gap));
+                const V gap_rate = L::load(b.gap_rate + o);
+                const V overlap_after = L::sub(zero, L::fmadd(dt, ls.un, gap));
                 const V corrected_to = L::max(zero, L::fmsub(dt, gap_rate, gap));
                 const V allowed = L::max(tolerance, L::add(corrected_to, slack));
                 max_violation = L::max(max_violation, L::sub(overlap_after, allowed));
             }
-            V3 rt = sub(sub_scaled(impulse, rn_old, n),
-                        scale(sub_scaled(u, un, n), L::load(b.inv_a_tangential + o)));
-            const V rt_norm2 = dot(rt, rt);
-            const V limit = L::mul(L::load(b.friction + o), rn);
-            const auto sliding = L::greater(rt_norm2, L::mul(limit, limit));
-            // Unselected lanes may divide by zero; the selection drops them.
-            const V shrink = L::select(sliding, L::div(limit, L::sqrt(rt_norm2)), one);
-            rt = scale(rt, shrink);
-            const auto pushing = L::greater(rn, zero);
-            const V3 candidate = add_scaled(rt, rn, n);
-            const V3 r_new = {L::keep(pushing, candidate.x), L::keep(pushing, candidate.y),
-                              L::keep(pushing, candidate.z)};
-            const V3 dr = sub(r_new, impulse);
+            const V3& r_new = ls.r_new;
+            const V3& dr = ls.dr;
             store3(b.rx + o, b.ry + o, b.rz + o, r_new);
             // Equal and opposite on the two grains (apply_impulse()).
             const V3 torque_dir = cross(n, dr);
-            scatter(motion, b.i + o, add_scaled(vi, gi.inv_mass, dr),
-                    sub_scaled(wi, gi.spin_gain, torque_dir), gi, lanes);
-            scatter(motion, b.j + o, sub_scaled(vj, gj.inv_mass, dr),
-                    sub_scaled(wj, gj.spin_gain, torque_dir), gj, lanes);
+            scatter(motion, b.i + o, add_scaled(gi.v, gi.inv_mass, dr),
+                    sub_scaled(gi.w, gi.spin_gain, torque_dir), gi, lanes);
+            scatter(motion, b.j + o, sub_scaled(gj.v, gj.inv_mass, dr),
+                    sub_scaled(gj.w, gj.spin_gain, torque_dir), gj, lanes);
             if constexpr (kConjugate) {
                 store3(d->cx + o, d->cy + o, d->cz + o, dr);
                 change_norm2 = L::add(change_norm2, dot(dr, dr));
@@ -517,11 +544,56 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
     return sums;
 }
 
+ContactResidual RowBlocks::residual(int strip, double dilation_rate,
+                                    const GrainMotion* motion) const {
+    const V dilation = L::set1(dilation_rate);
+    const V zero = L::set1(0.0), one = L::set1(1.0);
+    V sum_squares = zero, max_squares = zero, active_count = zero;
+    for (int k = strip_block_begin_[strip]; k < strip_block_begin_[strip + 1]; ++k) {
+        const Block& b = blocks_[k];
+        for (int part = 0; part * L::kWidth < block_lanes_[k]; ++part) {
+            const int o = part * L::kWidth;
+            const V3 impulse = load3(b.rx + o, b.ry + o, b.rz + o);
+            const LaneSolve ls = solve_lanes(b, o, impulse, motion, dilation);
+            // |W dr|^2 = (a_n dr_n)^2 + (a_t |dr_t|)^2 (velocity_of_correction),
+            // with a_n and a_t from one division.
+            const V ia_n = L::load(b.inv_a_normal + o), ia_t = L::load(b.inv_a_tangential + o);
+            const V inv = L::div(one, L::mul(ia_n, ia_t));
+            const V a_n = L::mul(ia_t, inv), a_t = L::mul(ia_n, inv);
+            const V dr_n = dot(ls.dr, ls.n);
+            const V dr2 = dot(ls.dr, ls.dr);
+            const V dr_t2 = L::max(zero, L::fnmadd(dr_n, dr_n, dr2));
+            const V an_drn = L::mul(a_n, dr_n);
+            const V r2_all = L::fmadd(L::mul(a_t, a_t), dr_t2, L::mul(an_drn, an_drn));
+            // A row is active when it pushes or its impulse would change; an
+            // empty lane of a partial block (1/a = 0: a is not finite there)
+            // never is, and is selected away, never multiplied.
+            const auto moved = L::greater(dr2, zero);
+            V active = L::select(moved, one, zero);
+            active = L::select(ls.pushing_mask, one, active);
+            V r2 = L::select(moved, r2_all, zero);
+            r2 = L::select(ls.pushing_mask, r2_all, r2);
+            sum_squares = L::add(sum_squares, r2);
+            max_squares = L::max(max_squares, r2);
+            active_count = L::add(active_count, active);
+        }
+    }
+    ContactResidual out;
+    out.sum_squares = lane_sum(sum_squares);
+    out.max = std::sqrt(lane_max(max_squares));
+    out.contacts = static_cast<long long>(lane_sum(active_count));
+    return out;
+}
+
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
 
 #else
+
+ContactResidual RowBlocks::residual(int, double, const GrainMotion*) const {
+    throw std::logic_error("RowBlocks::residual: this build has no vector kernel");
+}
 
 template <bool kConjugate, bool kTrackOverlap>
 SweepSums RowBlocks::sweep_blocks(int, int, int, const SweepInputs&, GrainMotion*) {

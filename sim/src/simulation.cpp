@@ -224,9 +224,10 @@ StepReport Simulation::step(const StepControl& control) {
         const double cap = control.max_dilation_rate * cell_.Ly;
         cell_.Ly_rate = std::clamp(cell_.Ly_rate, -cap, cap);
     }
-    {
-        const ContactResidual r = solver_.velocity_residual(
-            cell_, grains_, record_row_residuals_ ? &row_residuals_ : nullptr);
+    // The residual of a shear step (the preparation's is not reported).
+    if (control.shear) {
+        const ContactResidual r =
+            solver_.solved_residual(cell_, record_row_residuals_ ? &row_residuals_ : nullptr);
         const double scale = residual_velocity_scale();
         report.velocity_residual_rms = r.rms() / scale;
         report.velocity_residual_max = r.max / scale;

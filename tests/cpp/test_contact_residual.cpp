@@ -36,7 +36,7 @@ Stack stack(const std::vector<Vec3>& velocities, double mu,
     }
     s.mass = s.grains.mass(0);
     std::vector<CandidatePair> pairs;
-    for (int k = 0; k + 1 < static_cast<int>(velocities.size()); ++k) pairs.push_back({k, k + 1});
+    for (int k = 0; k + 1 < static_cast<int>(velocities.size()); ++k) pairs.push_back({k, k + 1, {}});
     FrictionField friction;
     friction.mu_lower = friction.mu_upper = mu;
     s.solver.build(s.cell, s.grains, pairs, 0.1, friction, 0.1, 0.2, warm);

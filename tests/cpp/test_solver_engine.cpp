@@ -689,3 +689,25 @@ TEST(RowBlocks, VectorSweepIsTheScalarSweepUpToRounding) {
         EXPECT_LT(worst, 1e-9 * largest) << "cg " << cg;
     }
 }
+
+// The velocity residual measured on the vector blocks after a solve (what
+// every shear step reports) is the scalar one of contact_residual.hpp up to
+// rounding, on 1 and 2 threads (the same numbers for both), and so is its
+// count of active contacts.
+TEST(ContactResidual, VectorMeasureMatchesTheScalarOne) {
+    const Simulation& sim = sheared_packing(0.5);
+    double first_sum = -1.0;
+    for (int threads : {1, 2}) {
+        auto [solver, g, cell, baro] = step_problem(sim, threads);
+        solver.solve(cell, g, baro, sim.dt(), impulse_rule(1e-3, 30));  // unconverged
+        const ContactResidual scalar = solver.velocity_residual(cell, g);
+        const ContactResidual measured = solver.solved_residual(cell);
+        ASSERT_GT(scalar.contacts, 100);
+        EXPECT_EQ(measured.contacts, scalar.contacts);
+        EXPECT_NEAR(measured.rms(), scalar.rms(), 1e-9 * scalar.rms());
+        EXPECT_NEAR(measured.max, scalar.max, 1e-9 * scalar.max);
+        EXPECT_GT(scalar.rms(), 0.0);
+        if (first_sum < 0.0) first_sum = measured.sum_squares;
+        else EXPECT_EQ(measured.sum_squares, first_sum);  // bit for bit across thread counts
+    }
+}

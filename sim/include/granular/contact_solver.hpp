@@ -163,6 +163,11 @@ public:
     // per row (indexed like rows()) into `per_row` if given.
     ContactResidual velocity_residual(const ShearedCell& cell, const Grains& grains,
                                       std::vector<double>* per_row = nullptr) const;
+    // The same at the velocities the last solve() ended with (no copy of the
+    // grains; the box velocity from `cell`), on the solver's threads. Summed
+    // strip by strip in strip order: the same numbers for any thread count.
+    ContactResidual solved_residual(const ShearedCell& cell,
+                                    std::vector<double>* per_row = nullptr) const;
 
 private:
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
@@ -231,6 +236,9 @@ private:
     std::vector<int> grain_strip_owner_;
     std::vector<double> strip_check_;
     mutable std::vector<GrainMotion> residual_motion_;  // scratch of velocity_residual()
+    mutable std::vector<ContactResidual> strip_residual_;
+    ContactResidual residual_at(const GrainMotion* motion, double dilation_rate,
+                                std::vector<double>* per_row, int threads) const;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
     // Row index of the k-th row made (the inverse of order_): the pair order.

@@ -19,6 +19,7 @@
 // are gathered from and scattered back to their motion entries
 // (grain_motion.hpp).
 #include "granular/contact_law.hpp"
+#include "granular/contact_residual.hpp"
 #include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/sweep_schedule.hpp"
@@ -79,6 +80,11 @@ public:
     // One sweep over the blocks of a strip, forward or backward.
     SweepSums sweep(int strip, bool forward, bool conjugate, bool track_overlap,
                     const SweepInputs& in, GrainMotion* motion);
+
+    // The velocity-space residual (contact_residual.hpp) of a strip's rows
+    // at the blocks' impulses and the given velocities (the same law as the
+    // sweep, measured, nothing written).
+    ContactResidual residual(int strip, double dilation_rate, const GrainMotion* motion) const;
 
     int blocks() const { return static_cast<int>(block_lanes_.size()); }
     // Block b holds the rows first_row(b) ... first_row(b) + lanes(b) - 1 of
