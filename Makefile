@@ -27,7 +27,7 @@ DEB_PACKAGES := cmake g++ make git pkgconf libeigen3-dev libtomlplusplus-dev \
   latexmk texlive-latex-recommended texlive-latex-extra texlive-fonts-recommended \
   poppler-utils slurm-wlm munge
 
-.PHONY: all setup sim build-all test test-cpp test-python soak bench numerics-study simulate analyse values figures paper status clean
+.PHONY: all setup sim build-all test test-cpp test-cpp-avx2 test-python soak bench numerics-study simulate analyse values figures paper status clean
 
 all: sim
 
@@ -62,10 +62,23 @@ build-all: setup $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
 test: build-all
-	$(MAKE) --no-print-directory test-cpp test-python
+	$(MAKE) --no-print-directory test-cpp test-cpp-avx2 test-python
 
 test-cpp:
 	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure
+
+# The AVX2 kernel beside the native one: a machine with AVX-512 takes that
+# path, so a second build with -mno-avx512f runs the unit tests on the
+# 4-lane kernel (row_blocks.cpp). Skipped, with a line saying so, on a CPU
+# without AVX2 and FMA.
+AVX2_BUILD_DIR ?= $(BUILD_DIR)-avx2
+test-cpp-avx2: setup
+	@if grep -qw avx2 /proc/cpuinfo && grep -qw fma /proc/cpuinfo; then \
+	  cmake -S . -B $(AVX2_BUILD_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS=-mno-avx512f >/dev/null && \
+	  cmake --build $(AVX2_BUILD_DIR) -j $(JOBS) --target granular-tests >/dev/null && \
+	  echo "test-cpp-avx2: the unit tests on the AVX2 kernel ($(AVX2_BUILD_DIR))" && \
+	  OMP_WAIT_POLICY=PASSIVE $(AVX2_BUILD_DIR)/bin/granular-tests --gtest_brief=1; \
+	else echo "test-cpp-avx2: this CPU has no AVX2/FMA: the AVX2 kernel is not tested here"; fi
 
 test-python:
 	GRANULAR_SMOKE_RESULTS=$(BUILD_DIR)/smoke-results $(PYTHON) -m pytest -q tests/python
@@ -107,4 +120,4 @@ paper: setup
 	  --profiles pipeline/profiles --profile $(PROFILE) --build paper/build
 
 clean:
-	rm -rf $(BUILD_DIR) paper/build $(FIG_OUT)
+	rm -rf $(BUILD_DIR) $(AVX2_BUILD_DIR) paper/build $(FIG_OUT)
