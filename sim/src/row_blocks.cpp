@@ -30,6 +30,18 @@ void SweepSums::add(const SweepSums& o) {
 
 bool RowBlocks::available() { return GRANULAR_ROW_BLOCKS != 0; }
 
+const char* RowBlocks::instruction_set() {
+#if GRANULAR_ROW_BLOCKS == 8
+    return "avx512+fma";
+#elif GRANULAR_ROW_BLOCKS == 4
+    return "avx2+fma";
+#elif defined(__FMA__)
+    return "none+fma";
+#else
+    return "none";
+#endif
+}
+
 void RowBlocks::build(const std::vector<ContactRow>& rows, const std::vector<GrainLever>& lever,
                       const SweepSchedule& schedule, int threads) {
     const int strips = schedule.strips;

@@ -20,7 +20,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // 02: the frame writer's state follows the simulation's; 03: the count of
 // steps stopped by max_sweeps (0.7); 04: the capped shear steps and the
-// histogram of the velocity residual (0.7.2).
+// histogram of the velocity residual, and the instruction set of the build (0.7.2).
 constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '4'};
 
 std::string utc_now() {
@@ -61,6 +61,10 @@ void save_checkpoint(const fs::path& dir, const Simulation& sim, const Trajector
     const uint64_t m = started_at.size();
     o.write(reinterpret_cast<const char*>(&m), sizeof m);
     o << started_at;
+    const std::string isa = RowBlocks::instruction_set();
+    const uint64_t k = isa.size();
+    o.write(reinterpret_cast<const char*>(&k), sizeof k);
+    o << isa;
     sim.save(o);
     writer.save(o);
     write_text_atomically(dir / "checkpoint.bin", o.str());
@@ -93,6 +97,17 @@ void load_checkpoint(const fs::path& dir, Simulation& sim, TrajectoryWriter& wri
     if (m > 256) throw std::runtime_error(file.string() + " is corrupt");
     started_at.assign(m, '\0');
     in.read(started_at.data(), static_cast<std::streamsize>(m));
+    // A build for another instruction set rounds differently: the resumed
+    // run would not be the one that was interrupted.
+    uint64_t k = 0;
+    in.read(reinterpret_cast<char*>(&k), sizeof k);
+    if (!in || k > 64) throw std::runtime_error(file.string() + " is corrupt");
+    std::string isa(k, '\0');
+    in.read(isa.data(), static_cast<std::streamsize>(k));
+    if (isa != RowBlocks::instruction_set())
+        throw std::runtime_error("--resume: " + file.string() + " was written by a build for " +
+                                 isa + ", this one is for " + RowBlocks::instruction_set() +
+                                 ": resume with that build, or remove the folder to restart");
     sim.load(in);
     writer.load(in);
 }

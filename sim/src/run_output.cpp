@@ -2,6 +2,7 @@
 
 #include "granular/config_bounds.hpp"
 #include "granular/finite_output.hpp"
+#include "granular/row_blocks.hpp"
 
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -108,7 +109,7 @@ std::string build_description() {
 #else
     const std::string compiler = "unknown compiler";
 #endif
-    return compiler + ", " + GRANULAR_BUILD_TYPE;
+    return compiler + ", " + GRANULAR_BUILD_TYPE + ", " + RowBlocks::instruction_set();
 }
 
 std::string timeseries_csv(const Simulation& sim) {

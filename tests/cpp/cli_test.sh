@@ -98,6 +98,17 @@ if [ $rc -eq 3 ]; then
     && fail "resume without --resume accepted"
   "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume --set drive.strain=2.6 2>/dev/null \
     && fail "resume with a changed config accepted"
+  # A checkpoint of a build for another instruction set is refused with one
+  # line (the build's set is the last item of --version; the copy's is
+  # overwritten by as many X).
+  isa=$("$bin" --version | sed -n 's/.*, \([^,)]*\))$/\1/p')
+  [ -n "$isa" ] || fail "--version names no instruction set"
+  cp -r "$work/cut.partial" "$work/other.partial"
+  ISA="$isa" perl -pi -e 's/\Q$ENV{ISA}\E/"X" x length($ENV{ISA})/e' "$work/other.partial/checkpoint.bin"
+  msg=$("$bin" --config "$work/run.toml" --out "$work/other" --quiet --resume 2>&1) \
+    && fail "resume on another instruction set accepted"
+  [ "$(printf '%s\n' "$msg" | wc -l)" -eq 1 ] && printf '%s' "$msg" | grep -q "instruction set\|build for" \
+    || fail "resume on another instruction set: unclear error: $msg"
   "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume || fail "resume failed"
 else
   echo "note: run finished (rc=$rc) before the signal; resume not exercised"

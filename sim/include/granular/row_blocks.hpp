@@ -64,6 +64,11 @@ class RowBlocks {
 public:
     // True when this build has the vector kernel (AVX-512, or AVX2 and FMA).
     static bool available();
+    // The instruction set the engine's arithmetic was compiled for: the
+    // vector kernel ("avx512", "avx2", "none") and whether multiply-adds are
+    // fused ("+fma"). Two builds with different values give different last
+    // bits, so a checkpoint of one does not continue bit for bit on the other.
+    static const char* instruction_set();
 
     // Blocks from the rows in sweep order and their strips; the per-row
     // constants of the step are copied in, the impulses are not. `threads`
