@@ -104,7 +104,8 @@ if(GRANULAR_TESTS)
     tests/cpp/test_observables.cpp
     tests/cpp/test_sheared_packing.cpp
     tests/cpp/test_solver_engine.cpp
-    tests/cpp/test_spin_barrier.cpp)
+    tests/cpp/test_spin_barrier.cpp
+    tests/cpp/test_whole_run_threads.cpp)
   target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)
   # Passive waiting: ctest runs tests side by side, and spinning OpenMP
   # threads on an oversubscribed machine make barriers take milliseconds.
