@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -43,7 +46,16 @@ TEST(SpinBarrier, NoThreadPassesBeforeAllHaveArrived) {
 }
 
 TEST(SpinBarrier, OnePartyNeverWaits) {
-    SpinBarrier alone(1);
-    for (int k = 0; k < 1000; ++k) alone.arrive_and_wait();
-    SUCCEED();
+    // On a thread of its own, so that a barrier that waits for a second
+    // party fails the test (after 10 s) instead of hanging it.
+    auto alone = std::make_shared<SpinBarrier>(1);
+    auto done = std::make_shared<std::atomic<bool>>(false);
+    std::thread([alone, done] {
+        for (int k = 0; k < 1000; ++k) alone->arrive_and_wait();
+        done->store(true);
+    }).detach();
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!done->load() && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    EXPECT_TRUE(done->load()) << "a barrier of one party waited";
 }
