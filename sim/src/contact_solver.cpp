@@ -614,6 +614,17 @@ ContactResidual ContactSolver::velocity_residual(const ShearedCell& cell, const 
     return residual_at(residual_motion_.data(), cell.Ly_rate / cell.Ly, per_row, 1);
 }
 
+template <class StripResidual>
+ContactResidual ContactSolver::sum_over_strips(int threads, StripResidual strip_residual) const {
+    const int strips = schedule_.strips;
+    strip_residual_.assign(strips, ContactResidual{});
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int s = 0; s < strips; ++s) strip_residual_[s] = strip_residual(s);
+    ContactResidual total;
+    for (const ContactResidual& part : strip_residual_) total.add(part);
+    return total;
+}
+
 ContactResidual ContactSolver::solved_residual(const ShearedCell& cell,
                                                std::vector<double>* per_row) const {
     // solve() leaves its final velocities in motion_ (it packs them only
@@ -625,44 +636,31 @@ ContactResidual ContactSolver::solved_residual(const ShearedCell& cell,
     const int threads = grain_team(threads_, static_cast<int>(motion_.size()));
     const double dilation_rate = cell.Ly_rate / cell.Ly;
     if (!use_blocks_ || per_row) return residual_at(motion_.data(), dilation_rate, per_row, threads);
-    // The vector kernel's law on the blocks (their impulses are the final
-    // ones), strip by strip.
-    const int strips = schedule_.strips;
-    strip_residual_.assign(strips, ContactResidual{});
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-    for (int s = 0; s < strips; ++s)
-        strip_residual_[s] = blocks_.residual(s, dilation_rate, motion_.data());
-    ContactResidual total;
-    for (const ContactResidual& part : strip_residual_) total.add(part);
-    return total;
+    // The vector kernel's law on the blocks (their impulses are the final ones).
+    return sum_over_strips(threads, [&](int s) {
+        return blocks_.residual(s, dilation_rate, motion_.data());
+    });
 }
 
 ContactResidual ContactSolver::residual_at(const GrainMotion* motion, double dilation_rate,
                                            std::vector<double>* per_row, int threads) const {
     if (per_row) per_row->assign(rows_.size(), 0.0);
-    const int strips = schedule_.strips;
-    strip_residual_.assign(strips, ContactResidual{});
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-    for (int s = 0; s < strips; ++s) {
+    return sum_over_strips(threads, [&](int s) {
         ContactResidual part;
         for (int k = schedule_.begin(s); k < schedule_.end(s); ++k) {
             const ContactRow& c = rows_[k];
             const Vec3 u = relative_velocity(c, motion, lever_[c.i], lever_[c.j], dilation_rate);
             const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
-            const Vec3 dr = r - c.impulse;
             const bool active = !c.impulse.isZero(0.0) || !r.isZero(0.0);
-            const double v =
-                active ? velocity_of_correction(dr, c.normal, c.law.inv_a_normal,
-                                                c.law.inv_a_tangential)
-                       : 0.0;
+            const double v = active ? velocity_of_correction(r - c.impulse, c.normal,
+                                                             c.law.inv_a_normal,
+                                                             c.law.inv_a_tangential)
+                                    : 0.0;
             part.add(v, active);
             if (per_row) (*per_row)[k] = v;
         }
-        strip_residual_[s] = part;
-    }
-    ContactResidual total;
-    for (const ContactResidual& part : strip_residual_) total.add(part);
-    return total;
+        return part;
+    });
 }
 
 void ContactSolver::export_warm_start(std::vector<WarmStartEntry>& out) const {

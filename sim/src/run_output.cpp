@@ -206,15 +206,13 @@ std::string summary_json(const Simulation& sim, const RunInfo& info) {
         // gamma_dot d): quantiles over the steps of each step's rms and max
         // over its contacts, read off a log histogram (upper bin edges).
         const ResidualHistogram& h = sim.residual_histogram();
-        nlohmann::json dist;
-        for (const auto& [name, counts] :
-             {std::pair<const char*, const long long(&)[ResidualHistogram::kBins]>{"rms", h.rms},
-              {"max", h.max}}) {
-            dist[name] = {{"p50", ResidualHistogram::quantile(counts, 0.5)},
-                          {"p90", ResidualHistogram::quantile(counts, 0.9)},
-                          {"p99", ResidualHistogram::quantile(counts, 0.99)},
-                          {"p100", ResidualHistogram::quantile(counts, 1.0)}};
-        }
+        const auto quantiles = [](const long long (&counts)[ResidualHistogram::kBins]) {
+            return nlohmann::json{{"p50", ResidualHistogram::quantile(counts, 0.5)},
+                                  {"p90", ResidualHistogram::quantile(counts, 0.9)},
+                                  {"p99", ResidualHistogram::quantile(counts, 0.99)},
+                                  {"p100", ResidualHistogram::quantile(counts, 1.0)}};
+        };
+        nlohmann::json dist = {{"rms", quantiles(h.rms)}, {"max", quantiles(h.max)}};
         dist["units"] = "gamma_dot * mean diameter; upper edges of bins 10^0.25 wide";
         j["velocity_residual"] = dist;
     }

@@ -152,31 +152,6 @@ double Simulation::residual_velocity_scale() const {
     return shear_rate_ * config_.mean_diameter();
 }
 
-int ResidualHistogram::bin(double value) {
-    if (!(value > 0.0)) return 0;
-    const double x = (std::log10(value) - kLogMin) / kBinWidth;
-    if (!(x < kBins)) return kBins - 1;  // also +inf
-    return std::clamp(static_cast<int>(std::floor(x)), 0, kBins - 1);
-}
-
-void ResidualHistogram::add(double rms_value, double max_value) {
-    ++rms[bin(rms_value)];
-    ++max[bin(max_value)];
-}
-
-double ResidualHistogram::quantile(const long long (&counts)[kBins], double q) {
-    long long total = 0;
-    for (long long c : counts) total += c;
-    if (total == 0) return 0.0;
-    long long below = 0;
-    for (int b = 0; b < kBins; ++b) {
-        below += counts[b];
-        if (static_cast<double>(below) >= q * static_cast<double>(total))
-            return std::pow(10.0, kLogMin + kBinWidth * (b + 1));
-    }
-    return std::pow(10.0, kLogMin + kBinWidth * kBins);
-}
-
 StoppingCriterion Simulation::stopping_criterion() const {
     if (stopping_override_) return *stopping_override_;
     const NumericsConfig& n = config_.numerics;
@@ -351,7 +326,8 @@ bool Simulation::advance() {
     acc_.Ly += cell_.Ly;
     acc_.sweeps += r.sweeps;
     acc_.residual = std::max(acc_.residual, r.residual);
-    acc_residual_sq_ += r.velocity_residual_rms * r.velocity_residual_rms;
+    // Summed as rms^2 while the sample is open (finish_sample takes the root).
+    acc_.velocity_residual_rms += r.velocity_residual_rms * r.velocity_residual_rms;
     acc_.velocity_residual_max = std::max(acc_.velocity_residual_max, r.velocity_residual_max);
     ++shear_steps_;
     if (r.capped) ++capped_shear_steps_;
@@ -382,7 +358,7 @@ void Simulation::finish_sample() {
     s.phi /= n;
     s.Ly /= n;
     s.sweeps /= n;
-    s.velocity_residual_rms = std::sqrt(acc_residual_sq_ / n);
+    s.velocity_residual_rms = std::sqrt(s.velocity_residual_rms / n);
     const double syy = s.stress(1, 1);
     s.inertia = syy > 0.0 ? shear_rate_ * config_.mean_diameter() *
                                 std::sqrt(config_.grains.density / syy)
@@ -390,7 +366,6 @@ void Simulation::finish_sample() {
     samples_.push_back(s);
     acc_ = Sample{};
     acc_steps_ = 0;
-    acc_residual_sq_ = 0.0;
 }
 
 // ---- checkpoints: raw binary of the full state (same build only) ----
@@ -495,7 +470,6 @@ void Simulation::load(std::istream& in) {
     if (!in) throw std::runtime_error("checkpoint is truncated");
     acc_ = Sample{};
     acc_steps_ = 0;
-    acc_residual_sq_ = 0.0;
 }
 
 }  // namespace granular

@@ -59,4 +59,37 @@ struct ContactResidual {
     double rms() const { return contacts > 0 ? std::sqrt(sum_squares / contacts) : 0.0; }
 };
 
+// How the final residuals of many steps are distributed: a histogram of
+// log10 of each step's rms and max, in bins kBinWidth wide from 10^kLogMin
+// (values outside the range go to the first and last bin).
+struct ResidualHistogram {
+    static constexpr double kLogMin = -8.0, kBinWidth = 0.25;
+    static constexpr int kBins = 48;  // up to 10^4
+    long long rms[kBins] = {}, max[kBins] = {};
+
+    static int bin(double value) {
+        if (!(value > 0.0)) return 0;
+        const double x = (std::log10(value) - kLogMin) / kBinWidth;
+        if (!(x < kBins)) return kBins - 1;  // also +inf
+        return std::clamp(static_cast<int>(std::floor(x)), 0, kBins - 1);
+    }
+    void add(double rms_value, double max_value) {
+        ++rms[bin(rms_value)];
+        ++max[bin(max_value)];
+    }
+    // The value below which the fraction q of the steps lies (upper bin edge).
+    static double quantile(const long long (&counts)[kBins], double q) {
+        long long total = 0;
+        for (long long c : counts) total += c;
+        if (total == 0) return 0.0;
+        long long below = 0;
+        int b = 0;
+        for (; b < kBins - 1; ++b) {
+            below += counts[b];
+            if (static_cast<double>(below) >= q * static_cast<double>(total)) break;
+        }
+        return std::pow(10.0, kLogMin + kBinWidth * (b + 1));
+    }
+};
+
 }  // namespace granular

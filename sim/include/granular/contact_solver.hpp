@@ -239,6 +239,10 @@ private:
     mutable std::vector<ContactResidual> strip_residual_;
     ContactResidual residual_at(const GrainMotion* motion, double dilation_rate,
                                 std::vector<double>* per_row, int threads) const;
+    // strip_residual(s) for every strip on `threads`, added in strip order
+    // (the same numbers for any thread count).
+    template <class StripResidual>
+    ContactResidual sum_over_strips(int threads, StripResidual strip_residual) const;
     // Scratch of build(): per-row strip and grains, and the sweep order.
     std::vector<int> row_strip_, order_;
     // Row index of the k-th row made (the inverse of order_): the pair order.

@@ -53,20 +53,6 @@ struct Sample {
     double velocity_residual_rms = 0, velocity_residual_max = 0;
 };
 
-// How the final velocity residuals of the shear steps are distributed: a
-// histogram of log10 of each step's rms and max (in units of gamma_dot d),
-// in bins of kResidualBinWidth from kResidualLogMin; values outside the range
-// go to the first and last bin.
-struct ResidualHistogram {
-    static constexpr double kLogMin = -8.0, kBinWidth = 0.25;
-    static constexpr int kBins = 48;  // up to 10^4
-    long long rms[kBins] = {}, max[kBins] = {};
-    static int bin(double value);
-    void add(double rms_value, double max_value);
-    // The value below which the fraction q of the steps lies (upper bin edge).
-    static double quantile(const long long (&counts)[kBins], double q);
-};
-
 class Simulation {
 public:
     explicit Simulation(const Config& config);
@@ -171,7 +157,6 @@ private:
     ResidualHistogram residual_histogram_;
     bool record_row_residuals_ = false;
     std::vector<double> row_residuals_;
-    double acc_residual_sq_ = 0.0;  // sample in progress: sum over steps of rms^2
 
     // Accumulator of the sample in progress.
     Sample acc_;
