@@ -11,7 +11,7 @@
 //
 // Usage: granular-stall-trace [key=value ...]
 //   grains=500 radius_min=1 radius_max=1 friction=0.5 inertia=5e-4
-//   warmup=0.05 states=2 max_sweeps=3000 acceleration=conjugate_gradient seed=5
+//   warmup=0.05 states=2 stride=25 max_sweeps=3000 acceleration=conjugate_gradient seed=5
 //   order=input (height: rows by the height of the contact within a strip)
 //   barostat=1 (0: the traced steps hold Ly fixed)
 //   set=section.key=value (passed to the config, repeatable)
