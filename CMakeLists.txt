@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_shear VERSION 0.7.2 LANGUAGES CXX)
+project(granular_shear VERSION 0.7.3 LANGUAGES CXX)
 
 # The simulator's version enters the pipeline's run hash: bump it whenever a
 # change alters results.
@@ -40,7 +40,9 @@ target_compile_options(granular_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 add_library(granular
   sim/src/config.cpp
+  sim/src/barostat.cpp
   sim/src/contact_solver.cpp
+  sim/src/convergence_monitor.cpp
   sim/src/row_blocks.cpp
   sim/src/finite_output.cpp
   sim/src/neighbor_search.cpp

@@ -25,7 +25,7 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"drive", {"pressure", "inertia", "shear_rate", "strain", "transient"}},
         {"numerics",
          {"dt", "dt_scale", "stopping_rule", "stress_tolerance", "penetration_tolerance",
-          "tolerance", "tolerance_strain_step", "max_sweeps", "acceleration", "skin",
+          "tolerance", "tolerance_strain_step", "velocity_tolerance", "residual_check_interval", "max_sweeps", "acceleration", "skin",
           "barostat_mass", "overlap_correction", "preparation_time", "threads"}},
         {"output", {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"}},
     };
@@ -299,8 +299,21 @@ Config parse_config(const std::string& toml_text, const std::string& origin,
             "numerics.dt_scale must be in (0, " + num(b::kMaxDtScale) + "]");
     c.numerics.stopping_rule =
         r.text("numerics", "stopping_rule").value_or(c.numerics.stopping_rule);
-    require(c.numerics.stopping_rule == "stress" || c.numerics.stopping_rule == "impulse", r,
-            "numerics.stopping_rule must be \"stress\" or \"impulse\"");
+    require(c.numerics.stopping_rule == "stress" || c.numerics.stopping_rule == "impulse" ||
+                c.numerics.stopping_rule == "velocity",
+            r, "numerics.stopping_rule must be \"stress\", \"impulse\" or \"velocity\"");
+    c.numerics.velocity_tolerance =
+        r.number("numerics", "velocity_tolerance").value_or(c.numerics.velocity_tolerance);
+    require(c.numerics.velocity_tolerance > 0.0 &&
+                c.numerics.velocity_tolerance <= b::kMaxVelocityTolerance,
+            r,
+            "numerics.velocity_tolerance must be in (0, " + num(b::kMaxVelocityTolerance) +
+                "] (units of gamma_dot d)");
+    const auto check_interval = r.integer("numerics", "residual_check_interval")
+                                    .value_or(c.numerics.residual_check_interval);
+    require(check_interval >= 1 && check_interval <= b::kMaxSweeps, r,
+            "numerics.residual_check_interval must be in [1, " + num(b::kMaxSweeps) + "] (sweeps)");
+    c.numerics.residual_check_interval = static_cast<int>(check_interval);
     c.numerics.stress_tolerance =
         r.number("numerics", "stress_tolerance").value_or(c.numerics.stress_tolerance);
     require(c.numerics.stress_tolerance > 0.0 && c.numerics.stress_tolerance < 1.0, r,
@@ -433,6 +446,8 @@ std::string resolved_toml(const Config& c, bool with_writer_keys) {
       << "\ntolerance = " << c.numerics.tolerance
       << "\ntolerance_strain_step = " << c.numerics.tolerance_strain_step
       << "\n# derived: impulse tolerance while shearing = " << c.shear_tolerance()
+      << "\nvelocity_tolerance = " << c.numerics.velocity_tolerance
+      << "\nresidual_check_interval = " << c.numerics.residual_check_interval
       << "\nmax_sweeps = " << c.numerics.max_sweeps
       << "\nacceleration = \"" << c.numerics.acceleration << "\""
       << "\nskin = " << c.numerics.skin

@@ -1,6 +1,9 @@
 #include "granular/contact_solver.hpp"
 
+#include "granular/barostat.hpp"
+#include "granular/conjugate_moves.hpp"
 #include "granular/spin_barrier.hpp"
+#include "granular/sweep_team.hpp"
 #include "granular/thread_policy.hpp"
 #include "granular/thread_share.hpp"
 
@@ -389,28 +392,18 @@ double ContactSolver::verify_strip(int strip, double dilation_rate, double dt,
 
 SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const BarostatState& barostat,
                                 double dt, const StoppingCriterion& stop) {
-    // Box: M dLy/dt changes by dt (A sigma_kin - p A) from the grains' y
-    // fluctuations and the imposed stress, plus sum_c R_y b_y / Ly from the
-    // contact impulses, which is the generalised force of a contact on Ly
-    // (its relative velocity contains (dLy/dt / Ly) b_y e_y).
-    const double area = cell.Lx * cell.Lz;
-    double box_gain = 0.0;
-    if (barostat.enabled) {
-        double kinetic_yy = 0.0;
-        for (std::size_t i = 0; i < grains.size(); ++i)
-            kinetic_yy += grains.velocity[i].y() * grains.velocity[i].y() / grains.inv_mass[i];
-        cell.Ly_rate += dt * (kinetic_yy / cell.Ly - barostat.target_pressure * area) / barostat.mass;
-        box_gain = 1.0 / (cell.Ly * barostat.mass);
-    }
-    SolveStats stats;
+    const double box_gain = box_free_update(cell, grains, barostat, dt);
     if (rows_.empty()) {
+        SolveStats stats;
         stats.converged = true;
         return stats;
     }
     // From here to the end of the sweeps the grains move in motion_.
     const int grain_threads = grain_team(threads_, static_cast<int>(grains.size()));
     pack_motion(grains, lever_, motion_, grain_threads);
-    // Warm start: apply last step's impulses before sweeping.
+    // Warm start: last step's impulses applied before sweeping. (Kept in
+    // line: as a function of its own the compiler contracts the box sum
+    // differently, and the output moves in its last digits.)
     double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
         if (c.impulse.isZero(0.0)) continue;
@@ -418,180 +411,152 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
         cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
         syy += c.impulse.y() * c.branch_y;
     }
-    const int strips = schedule_.strips;
-    const int parities = schedule_.parities();
-    const int per_parity = strips / parities;
     record_changes_ = stop.conjugate_gradient;
-    // How the conjugate gradient moves the grains (see the sweeps below).
-    const bool per_strip_moves = record_changes_ && threads_ > 1;
     if (use_blocks_) {
         if (!blocks_current_) blocks_.build(rows_, lever_, schedule_, build_team_);
         blocks_current_ = true;
         blocks_.load_impulses(rows_, build_team_);
     }
+    SweepPlan plan;
+    plan.stop = stop;
+    plan.box_gain = box_gain;
+    plan.dt = dt;
+    plan.Ly = cell.Ly;
+    plan.stress_yy = syy;
     // The predicted overlaps are a stopping condition of the stress rule
     // only; under the impulse rule they are not computed (max_penetration 0).
-    const bool track_overlap =
-        stop.rule == StoppingRule::Stress && stop.penetration_tolerance > 0.0;
-    if (record_changes_) {
-        if (per_strip_moves) list_strip_grains(static_cast<int>(motion_.size()));
-        if (use_blocks_) blocks_.reset_directions(build_team_);
-        else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
-        const int n = static_cast<int>(motion_.size());
-        motion_direction_.resize(n);
-        motion_start_.resize(n);
-#pragma omp parallel for num_threads(grain_threads) schedule(static) if (grain_threads > 1)
-        for (int g = 0; g < n; ++g) {
-            motion_direction_[g] = GrainMotion{};
-            motion_start_[g] = motion_[g];
-        }
-    }
-    // The sweeps, run by thread `me` of `team`. Every thread keeps its own
-    // copy of the box velocity and of the sums, and updates them from the
-    // same strip sums in the same order: the copies are identical, and the
-    // only synchronisation is the barrier that ends each half-sweep (and the
-    // conjugate-gradient move). The strip sums are kept in two buffers by
-    // sweep parity: a buffer is rewritten two sweeps later, after barriers
-    // that every thread passes only once it has read it.
-    auto sweeps = [&](int me, int team, SpinBarrier& barrier) {
-        double Ly_rate = cell.Ly_rate;
-        double stress_yy = syy;
-        // Conjugate gradient: sum |correction|^2 of the last two sweeps, and
-        // the images of the direction in the box velocity and in sum b_y R_y.
-        double norm2_last = 0.0, norm2_before = 0.0;
-        double box_direction = 0.0, box_start = Ly_rate;
-        double stress_direction = 0.0, stress_change_last = 0.0;
-        SolveStats local;
-        for (int s = 0; s < stop.max_sweeps && !local.converged; ++s) {
-            // Alternate the direction so that no contact is always updated first.
-            const bool forward = s % 2 == 0;
-            SweepSums total;
-            SweepSums* sums = strip_sums_.data() + (s % 2) * strips;
-            // Non-smooth conjugate gradient (Fletcher–Reeves on the
-            // Gauss–Seidel map G): a sweep's corrections g = G(x) - x act as
-            // the negative gradient; the direction is p <- beta p + g with
-            // beta = |g|^2 / |g_prev|^2, restarted (beta = 0) when the
-            // corrections grew, and the impulses move by beta p before the
-            // next sweep. The grains, the box and the stress sum are linear
-            // in the impulses, so their images of p follow the same
-            // recursion with g = their change over the last sweep: they are
-            // moved here, once per grain, and each row's impulse is moved in
-            // the sweep just before its local solve (sweep_strip), so the
-            // step costs no extra pass over the rows. At a fixed point of G,
-            // g = 0 and the moves vanish: the solution is the Gauss–Seidel
-            // one. Every row ends a sweep with its own local solve, so the
-            // impulses the solve stops with satisfy the contact law.
-            const bool move = record_changes_ && s >= 1;
-            double beta = 0.0;
-            if (move) {
-                if (s >= 2 && norm2_before > 0.0) {
-                    beta = norm2_last / norm2_before;
-                    if (beta > 1.0) beta = 0.0;
-                }
-                // One thread moves all grains here, in one streaming pass.
-                // A team moves them strip by strip instead, each just before
-                // its strip is swept (move_grains below): every grain by the
-                // strip of the first half-sweep that touches it, so no row
-                // reads a grain before it has moved and no other thread
-                // moves it, and the move needs no barrier of its own. A
-                // grain no row touches never changes, and its direction
-                // stays zero. Both give the same numbers.
-                if (!per_strip_moves) move_all_grains(beta);
-                const double move_box = beta * box_direction;
-                box_direction = move_box + (Ly_rate - box_start);
-                Ly_rate += move_box;
-                box_start = Ly_rate;
-                const double move_stress = beta * stress_direction;
-                stress_direction = move_stress + stress_change_last;
-                stress_yy += move_stress;
-            }
-            for (int q = 0; q < parities; ++q) {
-                const int parity = forward ? q : parities - 1 - q;
-                const double dilation_rate = Ly_rate / cell.Ly;
-                const auto [first, last] = share(per_parity, me, team);
-                for (int t = first; t < last; ++t) {
-                    const int strip = parity + parities * t;
-                    if (move && per_strip_moves) {
-                        const bool lead = q == 0;
-                        const std::vector<int32_t>& list =
-                            lead ? strip_grains_.lead : strip_grains_.trail;
-                        const std::vector<int>& begin =
-                            lead ? strip_grains_.lead_begin : strip_grains_.trail_begin;
-                        move_grains(list.data() + begin[strip], list.data() + begin[strip + 1],
-                                    beta);
-                    }
-                    sums[strip] =
-                        use_blocks_
-                            ? blocks_.sweep(strip, forward, record_changes_, track_overlap,
-                                            {beta, dilation_rate, dt, stop.penetration_tolerance},
-                                            motion_.data())
-                            : sweep_strip(strip, forward, beta, dilation_rate, dt,
-                                          stop.penetration_tolerance, track_overlap);
-                }
-                barrier.arrive_and_wait();
-                double d_syy = 0.0;
-                for (int t = 0; t < per_parity; ++t) {
-                    const SweepSums& part = sums[parity + parities * t];
-                    d_syy += part.d_syy;
-                    total.add(part);
-                }
-                Ly_rate += box_gain * d_syy;
-            }
-            local.sweeps = s + 1;
-            local.residual = total.abs_impulse > 0.0 ? total.abs_change / total.abs_impulse : 0.0;
-            stress_yy += total.d_syy;
-            const double change = std::max(std::abs(total.d_syy), std::abs(total.d_sxy));
-            local.stress_change = change > 0.0 ? change / std::max(std::abs(stress_yy), 1e-300) : 0.0;
-            local.max_penetration = std::max(0.0, total.max_violation);
-            if (stop.rule == StoppingRule::Impulse) {
-                local.converged = local.residual < stop.impulse_tolerance;
-            } else {
-                local.converged = local.stress_change <= stop.stress_tolerance &&
-                                  (stop.penetration_tolerance <= 0.0 ||
-                                   local.max_penetration <= 0.0);
-                // The overlaps seen during the sweep were seen before the
-                // later rows of the sweep moved the grains once more: check
-                // them on the final velocities before stopping.
-                if (local.converged && stop.penetration_tolerance > 0.0) {
-                    const double dilation_rate = Ly_rate / cell.Ly;
-                    const auto [first, last] = share(strips, me, team);
-                    for (int strip = first; strip < last; ++strip)
-                        strip_check_[strip] = verify_strip(strip, dilation_rate, dt,
-                                                           stop.penetration_tolerance);
-                    barrier.arrive_and_wait();
-                    double worst = 0.0;
-                    for (int strip = 0; strip < strips; ++strip)
-                        worst = std::max(worst, strip_check_[strip]);
-                    local.max_penetration = std::max(0.0, worst);
-                    local.converged = worst <= 0.0;
-                }
-            }
-            norm2_before = norm2_last;
-            norm2_last = total.change_norm2;
-            stress_change_last = total.d_syy;
-        }
-        if (me == 0) {
-            stats = local;
-            cell.Ly_rate = Ly_rate;
-        }
-    };
-    if (threads_ > 1) {
-        std::unique_ptr<SpinBarrier> barrier;
-#pragma omp parallel num_threads(threads_)
-        {
-            // The team may be smaller than asked for (OMP_THREAD_LIMIT).
-#pragma omp single
-            barrier = std::make_unique<SpinBarrier>(omp_get_num_threads(), wait_passively_);
-            sweeps(omp_get_thread_num(), omp_get_num_threads(), *barrier);
-        }
-    } else {
-        // Outside a parallel region: no OpenMP team and no barrier at all.
-        SpinBarrier alone(1);
-        sweeps(0, 1, alone);
-    }
+    plan.track_overlap = stop.rule == StoppingRule::Stress && stop.penetration_tolerance > 0.0;
+    plan.per_strip_moves = record_changes_ && threads_ > 1;
+    if (record_changes_) start_conjugate_gradient(plan.per_strip_moves, grain_threads);
+    if (stop.rule == StoppingRule::Velocity) strip_residual_.assign(schedule_.strips, ContactResidual{});
+    SolveStats stats;
+    double Ly_rate = cell.Ly_rate;
+    run_sweep_team(threads_, wait_passively_, [&](int me, int team, SpinBarrier& barrier) {
+        sweep_until_converged(plan, me, team, barrier, stats, Ly_rate);
+    });
+    cell.Ly_rate = Ly_rate;
     if (use_blocks_) blocks_.store_impulses(rows_, build_team_);
     unpack_motion(motion_, grains, grain_threads);
     return stats;
+}
+
+void ContactSolver::start_conjugate_gradient(bool per_strip_moves, int grain_threads) {
+    if (per_strip_moves) list_strip_grains(static_cast<int>(motion_.size()));
+    if (use_blocks_) blocks_.reset_directions(build_team_);
+    else row_direction_.assign(rows_.size(), RowDirection{Vec3::Zero(), Vec3::Zero()});
+    const int n = static_cast<int>(motion_.size());
+    motion_direction_.resize(n);
+    motion_start_.resize(n);
+#pragma omp parallel for num_threads(grain_threads) schedule(static) if (grain_threads > 1)
+    for (int g = 0; g < n; ++g) {
+        motion_direction_[g] = GrainMotion{};
+        motion_start_[g] = motion_[g];
+    }
+}
+
+// The sweeps, run by thread `me` of `team`. Every thread keeps its own copy
+// of the box velocity, the monitor and the accelerator, and updates them
+// from the same strip sums in the same order: the copies are identical, and
+// the only synchronisation is the barrier that ends each half-sweep (and the
+// overlap check). The strip sums are kept in two buffers by sweep parity: a
+// buffer is rewritten two sweeps later, after barriers that every thread
+// passes only once it has read it.
+void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int team,
+                                          SpinBarrier& barrier, SolveStats& stats,
+                                          double& Ly_rate_out) {
+    double Ly_rate = Ly_rate_out;
+    ConvergenceMonitor monitor(plan.stop, plan.stress_yy);
+    ConjugateMoves conjugate(Ly_rate);
+    const int strips = schedule_.strips, parities = schedule_.parities();
+    while (monitor.more_sweeps()) {
+        const int s = monitor.sweeps();
+        // Alternate the direction so that no contact is always updated first.
+        const bool forward = s % 2 == 0;
+        // The conjugate-gradient move before the sweep (conjugate_moves.hpp).
+        // One thread moves all grains here, in one streaming pass; a team
+        // moves them strip by strip instead, in sweep_half().
+        const bool move = record_changes_ && s >= 1;
+        const double beta = move ? conjugate.beta(s) : 0.0;
+        if (move) {
+            if (!plan.per_strip_moves) move_all_grains(beta);
+            conjugate.move_box(beta, Ly_rate);
+            monitor.shift_stress(conjugate.move_stress(beta));
+        }
+        SweepSums total;
+        SweepSums* sums = strip_sums_.data() + (s % 2) * strips;
+        for (int q = 0; q < parities; ++q) {
+            const int parity = forward ? q : parities - 1 - q;
+            sweep_half(plan, parity, q == 0, forward, move, beta, Ly_rate, sums, me, team);
+            barrier.arrive_and_wait();
+            double d_syy = 0.0;
+            for (int strip = parity; strip < strips; strip += parities) {
+                d_syy += sums[strip].d_syy;
+                total.add(sums[strip]);
+            }
+            Ly_rate += plan.box_gain * d_syy;
+        }
+        monitor.end_sweep(total);
+        if (monitor.overlap_check_due()) {
+            const double dilation_rate = Ly_rate / plan.Ly;
+            const auto [first, last] = share(strips, me, team);
+            for (int strip = first; strip < last; ++strip)
+                strip_check_[strip] =
+                    verify_strip(strip, dilation_rate, plan.dt, plan.stop.penetration_tolerance);
+            barrier.arrive_and_wait();
+            double worst = 0.0;
+            for (int strip = 0; strip < strips; ++strip) worst = std::max(worst, strip_check_[strip]);
+            monitor.overlap_checked(worst);
+        }
+        if (monitor.residual_check_due()) {
+            const double dilation_rate = Ly_rate / plan.Ly;
+            const auto [first, last] = share(strips, me, team);
+            for (int strip = first; strip < last; ++strip)
+                strip_residual_[strip] =
+                    strip_residual(strip, motion_.data(), dilation_rate, use_blocks_, nullptr);
+            barrier.arrive_and_wait();
+            ContactResidual total_residual;  // in strip order: the same for any team
+            for (int strip = 0; strip < strips; ++strip) total_residual.add(strip_residual_[strip]);
+            monitor.residual_checked(total_residual);
+            // The buffer is rewritten at the next check, after barriers that
+            // every thread passes only once it has summed it.
+        }
+        conjugate.end_sweep(total);
+    }
+    if (me == 0) {
+        stats = monitor.stats();
+        Ly_rate_out = Ly_rate;
+    }
+}
+
+// This thread's share of the strips of one parity. A conjugate-gradient
+// move with a team is done here, strip by strip, just before each strip is
+// swept: every grain is moved by the strip of the first half-sweep (lead)
+// that touches it, so no row reads a grain before it has moved and no other
+// thread moves it, and the move needs no barrier of its own; in the second
+// half only grains no strip of the other parity touches (trail) are left.
+// A grain no row touches never changes, and its direction stays zero.
+void ContactSolver::sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward,
+                               bool move, double beta, double Ly_rate, SweepSums* sums, int me,
+                               int team) {
+    const int parities = schedule_.parities();
+    const double dilation_rate = Ly_rate / plan.Ly;
+    const auto [first, last] = share(schedule_.strips / parities, me, team);
+    for (int t = first; t < last; ++t) {
+        const int strip = parity + parities * t;
+        if (move && plan.per_strip_moves) {
+            const StripGrains& sg = strip_grains_;
+            const std::vector<int32_t>& list = lead ? sg.lead : sg.trail;
+            const std::vector<int>& begin = lead ? sg.lead_begin : sg.trail_begin;
+            move_grains(list.data() + begin[strip], list.data() + begin[strip + 1], beta);
+        }
+        sums[strip] =
+            use_blocks_
+                ? blocks_.sweep(strip, forward, record_changes_, plan.track_overlap,
+                                {beta, dilation_rate, plan.dt, plan.stop.penetration_tolerance},
+                                motion_.data())
+                : sweep_strip(strip, forward, beta, dilation_rate, plan.dt,
+                              plan.stop.penetration_tolerance, plan.track_overlap);
+    }
 }
 
 double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains& grains) const {
@@ -636,31 +601,38 @@ ContactResidual ContactSolver::solved_residual(const ShearedCell& cell,
     const int threads = grain_team(threads_, static_cast<int>(motion_.size()));
     const double dilation_rate = cell.Ly_rate / cell.Ly;
     if (!use_blocks_ || per_row) return residual_at(motion_.data(), dilation_rate, per_row, threads);
-    // The vector kernel's law on the blocks (their impulses are the final ones).
     return sum_over_strips(threads, [&](int s) {
-        return blocks_.residual(s, dilation_rate, motion_.data());
+        return strip_residual(s, motion_.data(), dilation_rate, true, nullptr);
     });
 }
 
 ContactResidual ContactSolver::residual_at(const GrainMotion* motion, double dilation_rate,
                                            std::vector<double>* per_row, int threads) const {
     if (per_row) per_row->assign(rows_.size(), 0.0);
-    return sum_over_strips(threads, [&](int s) {
-        ContactResidual part;
-        for (int k = schedule_.begin(s); k < schedule_.end(s); ++k) {
-            const ContactRow& c = rows_[k];
-            const Vec3 u = relative_velocity(c, motion, lever_[c.i], lever_[c.j], dilation_rate);
-            const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
-            const bool active = !c.impulse.isZero(0.0) || !r.isZero(0.0);
-            const double v = active ? velocity_of_correction(r - c.impulse, c.normal,
-                                                             c.law.inv_a_normal,
-                                                             c.law.inv_a_tangential)
-                                    : 0.0;
-            part.add(v, active);
-            if (per_row) (*per_row)[k] = v;
-        }
-        return part;
-    });
+    return sum_over_strips(threads,
+                           [&](int s) { return strip_residual(s, motion, dilation_rate, false, per_row); });
+}
+
+ContactResidual ContactSolver::strip_residual(int s, const GrainMotion* motion,
+                                              double dilation_rate, bool from_blocks,
+                                              std::vector<double>* per_row) const {
+    // The vector kernel's own law on the blocks, whose impulses are current
+    // during and after a solve.
+    if (from_blocks) return blocks_.residual(s, dilation_rate, motion);
+    ContactResidual part;
+    for (int k = schedule_.begin(s); k < schedule_.end(s); ++k) {
+        const ContactRow& c = rows_[k];
+        const Vec3 u = relative_velocity(c, motion, lever_[c.i], lever_[c.j], dilation_rate);
+        const Vec3 r = c.law.update(c.impulse, u, c.normal, c.gap_rate);
+        const bool active = !c.impulse.isZero(0.0) || !r.isZero(0.0);
+        const double v = active ? velocity_of_correction(r - c.impulse, c.normal,
+                                                         c.law.inv_a_normal,
+                                                         c.law.inv_a_tangential)
+                                : 0.0;
+        part.add(v, active);
+        if (per_row) (*per_row)[k] = v;
+    }
+    return part;
 }
 
 void ContactSolver::export_warm_start(std::vector<WarmStartEntry>& out) const {

@@ -156,7 +156,14 @@ StoppingCriterion Simulation::stopping_criterion() const {
     if (stopping_override_) return *stopping_override_;
     const NumericsConfig& n = config_.numerics;
     StoppingCriterion stop;
-    stop.rule = n.stopping_rule == "impulse" ? StoppingRule::Impulse : StoppingRule::Stress;
+    stop.rule = n.stopping_rule == "stress" ? StoppingRule::Stress : StoppingRule::Impulse;
+    // The velocity rule needs gamma_dot d, a scale of the shear: the
+    // preparation keeps the impulse rule.
+    if (n.stopping_rule == "velocity" && phase_ != Phase::Preparation) {
+        stop.rule = StoppingRule::Velocity;
+        stop.velocity_tolerance = n.velocity_tolerance * residual_velocity_scale();
+        stop.residual_check_interval = n.residual_check_interval;
+    }
     stop.stress_tolerance = n.stress_tolerance;
     stop.penetration_tolerance = n.penetration_tolerance * config_.mean_diameter();
     stop.impulse_tolerance = phase_ == Phase::Preparation ? n.tolerance : config_.shear_tolerance();

@@ -42,7 +42,8 @@ const Simulation& sheared_packing(double friction) {
 
 // Rows of the packing's current state, built as a step would (no warm start),
 // by `threads` threads (on the threaded path even for a small packing).
-ContactSolver rows_of(const Simulation& sim, double gap_cutoff, int threads = 1) {
+ContactSolver rows_of(const Simulation& sim, double gap_cutoff, int threads = 1,
+                      const std::vector<WarmStartEntry>& previous = {}) {
     NeighborSearch search;
     std::vector<CandidatePair> pairs;
     const double r_max = sim.config().grains.radius_max;
@@ -52,7 +53,7 @@ ContactSolver rows_of(const Simulation& sim, double gap_cutoff, int threads = 1)
     solver.set_threads(threads);
     solver.set_min_pairs_per_thread(1);
     solver.build(sim.cell(), sim.grains(), pairs, gap_cutoff, friction_field(sim.config()),
-                 sim.dt(), sim.config().numerics.overlap_correction, {});
+                 sim.dt(), sim.config().numerics.overlap_correction, previous);
     return solver;
 }
 
@@ -270,6 +271,105 @@ TEST(StoppingRule, EachRuleStopsAtTheFirstSweepThatMeetsIt) {
             EXPECT_LT(done.residual, stop.impulse_tolerance);
             EXPECT_GE(before.residual, stop.impulse_tolerance);
         }
+    }
+}
+
+StoppingCriterion velocity_rule(double tolerance, int check_interval, int max_sweeps) {
+    StoppingCriterion stop;
+    stop.rule = StoppingRule::Velocity;
+    stop.velocity_tolerance = tolerance;
+    stop.residual_check_interval = check_interval;
+    stop.max_sweeps = max_sweeps;
+    return stop;
+}
+
+TEST(StoppingRule, VelocityRuleStopsAtTheFirstCheckBelowItsTolerance) {
+    const Simulation& sim = sheared_packing(0.3);
+    const StepProblem problem = step_problem(sim);
+    auto solve = [&](const StoppingCriterion& stop, double* measured = nullptr) {
+        StepProblem p = problem;
+        const SolveStats st = p.solver.solve(p.cell, p.g, p.baro, sim.dt(), stop);
+        if (measured) *measured = p.solver.solved_residual(p.cell).rms();
+        return st;
+    };
+    // A tolerance the iteration meets after some tens of sweeps: the
+    // residual left by 20 sweeps.
+    double tolerance = 0.0;
+    solve(impulse_rule(0.0, 20), &tolerance);
+    ASSERT_GT(tolerance, 0.0);
+    const int interval = 5;
+    double measured = 0.0;
+    const SolveStats done = solve(velocity_rule(tolerance, interval, 100000), &measured);
+    ASSERT_TRUE(done.converged);
+    EXPECT_EQ(done.sweeps % interval, 0);
+    EXPECT_LE(done.velocity_residual_rms, tolerance);
+    // The rule measures what the step reports afterwards.
+    EXPECT_DOUBLE_EQ(done.velocity_residual_rms, measured);
+    // At the check before, the rule did not hold; stopped there by the cap,
+    // the step is not converged and carries that residual.
+    ASSERT_GT(done.sweeps, interval);
+    const SolveStats before = solve(velocity_rule(tolerance, interval, done.sweeps - interval));
+    EXPECT_FALSE(before.converged);
+    EXPECT_GT(before.velocity_residual_rms, tolerance);
+    // The measurement is summed strip by strip in strip order: a team of
+    // two stops at the same sweep with the same residual.
+    StepProblem pair = step_problem(sim, 2);
+    pair.solver.set_threads(2);
+    const SolveStats two = pair.solver.solve(pair.cell, pair.g, pair.baro, sim.dt(),
+                                             velocity_rule(tolerance, interval, 100000));
+    EXPECT_EQ(two.sweeps, done.sweeps);
+    EXPECT_EQ(two.velocity_residual_rms, done.velocity_residual_rms);
+}
+
+TEST(StoppingRule, VelocityRuleStopsOnASolvedStateAndNotOnAPerturbedOne) {
+    const Simulation& sim = sheared_packing(0.3);
+    StepProblem strict = step_problem(sim);
+    ASSERT_TRUE(
+        strict.solver.solve(strict.cell, strict.g, strict.baro, sim.dt(), impulse_rule(1e-14, 200000))
+            .converged);
+    std::vector<WarmStartEntry> solved;
+    strict.solver.export_warm_start(solved);
+    ASSERT_GT(solved.size(), 10u);
+    // 1e-3 gamma_dot d: far above the rounding of a solved state, far below
+    // what a wrong impulse leaves.
+    const double tolerance = 1e-3 * sim.residual_velocity_scale();
+    auto first_check = [&](const std::vector<WarmStartEntry>& warm) {
+        StepProblem p = step_problem(sim);
+        p.solver = rows_of(sim, 0.05, 1, warm);
+        return p.solver.solve(p.cell, p.g, p.baro, sim.dt(), velocity_rule(tolerance, 1, 1));
+    };
+    const SolveStats at_solution = first_check(solved);
+    EXPECT_TRUE(at_solution.converged);
+    EXPECT_EQ(at_solution.sweeps, 1);
+    EXPECT_LE(at_solution.velocity_residual_rms, tolerance);
+    // One contact's impulse 5 % off: one sweep does not repair the network.
+    std::vector<WarmStartEntry> perturbed = solved;
+    std::size_t largest = 0;
+    for (std::size_t k = 0; k < perturbed.size(); ++k)
+        if (perturbed[k].impulse.norm() > perturbed[largest].impulse.norm()) largest = k;
+    perturbed[largest].impulse *= 1.05;
+    const SolveStats off = first_check(perturbed);
+    EXPECT_FALSE(off.converged);
+    EXPECT_GT(off.velocity_residual_rms, tolerance);
+}
+
+TEST(StoppingRule, VelocityRuleHoldsOnlyWhileShearingInUnitsOfTheShear) {
+    const Config cfg = parse_config(packing_text(0.3), "test",
+                                    {"numerics.stopping_rule=\"velocity\"",
+                                     "numerics.velocity_tolerance=0.2",
+                                     "numerics.residual_check_interval=7",
+                                     "numerics.preparation_time=2"});
+    Simulation sim(cfg);
+    EXPECT_EQ(sim.stopping_criterion().rule, StoppingRule::Impulse);
+    while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+    const StoppingCriterion stop = sim.stopping_criterion();
+    EXPECT_EQ(stop.rule, StoppingRule::Velocity);
+    EXPECT_DOUBLE_EQ(stop.velocity_tolerance, 0.2 * sim.residual_velocity_scale());
+    EXPECT_EQ(stop.residual_check_interval, 7);
+    const StepReport r = sim.step(StepControl{});
+    EXPECT_TRUE(r.capped || r.sweeps % 7 == 0);
+    if (!r.capped) {
+        EXPECT_LE(r.velocity_residual_rms, 0.2);
     }
 }
 

@@ -52,6 +52,12 @@ struct NumericsConfig {
     double stress_tolerance = 1e-3;       // per-sweep relative change of the stress sums
     double penetration_tolerance = 5e-4;  // predicted overlap after the step, in mean diameters
     double tolerance = 1e-3;              // impulse rule: sum|dR| / sum|R| per sweep
+    // Velocity rule ("velocity", shear only; the preparation keeps the
+    // impulse rule with `tolerance`): rms over the contacts of the velocity
+    // residual (contact_residual.hpp) below velocity_tolerance gamma_dot d,
+    // measured every residual_check_interval sweeps.
+    double velocity_tolerance = 0.1;
+    int residual_check_interval = 10;
     // While shearing, the impulse tolerance is `tolerance` at this strain per
     // step and above, and shrinks in proportion to the strain per step below
     // it (0: `tolerance` at any strain per step). Why: a slower shear changes

@@ -24,6 +24,9 @@ constexpr double kMaxAspect = 1e3;
 constexpr double kMinBarostatMass = 1e-6;  // in total grain masses: the box
 constexpr double kMaxBarostatMass = 1e6;   // gain 1/(Ly M) stays finite
 constexpr double kMaxFriction = 10.0;
+// The velocity rule's tolerance, in gamma_dot d: a step whose contacts may
+// still approach at 100 gamma_dot d is not solved at all.
+constexpr double kMaxVelocityTolerance = 100.0;
 
 constexpr long long kMinGrains = 2;
 constexpr long long kMaxGrains = 50'000'000;

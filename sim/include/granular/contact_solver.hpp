@@ -13,102 +13,26 @@
 //    changed once by the summed contributions. At the fixed point every
 //    contribution vanishes, so the solution is that of the fully sequential
 //    sweep.
+#include "granular/barostat.hpp"
 #include "granular/contact_law.hpp"
 #include "granular/contact_residual.hpp"
+#include "granular/contact_row.hpp"
+#include "granular/convergence_monitor.hpp"
+#include "granular/friction_field.hpp"
 #include "granular/grain_motion.hpp"
 #include "granular/grains.hpp"
 #include "granular/neighbor_search.hpp"
 #include "granular/row_blocks.hpp"
 #include "granular/sheared_cell.hpp"
+#include "granular/spin_barrier.hpp"
 #include "granular/sweep_schedule.hpp"
 #include "granular/thread_policy.hpp"
 #include "granular/thread_share.hpp"
 
-#include <cmath>
 #include <cstdint>
 #include <vector>
 
 namespace granular {
-
-// Contact friction as a property of the contact point's height
-// (two-material cells): mu_lower in [0, interface*Ly), mu_upper above.
-struct FrictionField {
-    double mu_lower = 0.0;
-    double mu_upper = 0.0;
-    double interface_fraction = 1.0;  // 1: one material everywhere
-    double at(double y, double Ly) const {
-        if (mu_lower == mu_upper) return mu_lower;  // one material: no division per row
-        double s = y / Ly;
-        s -= std::floor(s);
-        return s < interface_fraction ? mu_lower : mu_upper;
-    }
-};
-
-// One contact of the step. The first 64 bytes are what every update reads
-// and writes; per-grain data (masses, radii) is read from the grain arrays.
-struct ContactRow {
-    int32_t i, j;
-    Vec3 normal;           // unit, from the image of j towards i
-    Vec3 impulse;          // on i (minus on j), over the step
-    double branch_y;       // y component of the branch vector (dilation term)
-    double image_vx;       // k_y * v_shear: x velocity of j's image
-    ContactLaw law;        // 1/a_n, 1/a_t, mu
-    double gap_rate;       // gap target per dt (see overlap_correction)
-    double gap;            // before the step (negative: overlap)
-    ImageShift image;
-};
-
-// How the iteration decides that a step's contact problem is solved.
-enum class StoppingRule {
-    // Per-sweep relative change of the stress sums sum b_y R_y (sigma_yy and
-    // the box force) and sum b_y R_x (sigma_xy) below `stress_tolerance`,
-    // and no contact predicted to end the step overlapping by more than
-    // `penetration_tolerance` (a length), or, if it started deeper, by more
-    // than the overlap it is corrected to.
-    Stress,
-    // sum |dR| / sum |R| over one sweep below `impulse_tolerance` (the rule
-    // of simulator versions <= 0.2).
-    Impulse,
-};
-
-// A contact that started the step deeper than it is corrected to sits, once
-// solved, exactly at its corrected overlap: the iteration only approaches that
-// from either side, so the bound allows it this fraction of the tolerance
-// above it (without it a tolerance below the deepest corrected overlap is
-// never met, and every step runs to max_sweeps).
-inline constexpr double kCorrectedOverlapSlack = 0.1;
-
-struct StoppingCriterion {
-    StoppingRule rule = StoppingRule::Stress;
-    double stress_tolerance = 1e-3;
-    double penetration_tolerance = 0.0;  // length; <= 0: not checked
-    double impulse_tolerance = 1e-3;
-    int max_sweeps = 500;
-    // Non-smooth conjugate gradient over the Gauss–Seidel map (see solve()):
-    // same fixed point, fewer sweeps on a dense packing.
-    bool conjugate_gradient = false;
-};
-
-struct SolveStats {
-    int sweeps = 0;
-    double residual = 0.0;        // last sweep's sum|dR| / sum|R|
-    double stress_change = 0.0;   // last sweep's max(|d S_yy|, |d S_xy|) / |S_yy|
-    double max_penetration = 0.0; // last sweep's largest predicted overlap beyond the allowed one
-                                  // (stress rule with an overlap bound only; else 0)
-    bool converged = false;
-};
-
-struct WarmStartEntry {
-    int32_t i, j;
-    ImageShift image;
-    Vec3 impulse;
-};
-
-struct BarostatState {
-    double mass = 1.0;             // M of the Ly degree of freedom
-    double target_pressure = 1.0;  // sigma_yy imposed
-    bool enabled = true;
-};
 
 class ContactSolver {
 public:
@@ -170,6 +94,21 @@ public:
                                     std::vector<double>* per_row = nullptr) const;
 
 private:
+    // What every thread of a solve's team reads and no thread writes.
+    struct SweepPlan {
+        StoppingCriterion stop;
+        double box_gain = 0.0, dt = 0.0, Ly = 0.0;
+        double stress_yy = 0.0;  // sum b_y R_y of the warm start
+        bool track_overlap = false, per_strip_moves = false;
+    };
+    void start_conjugate_gradient(bool per_strip_moves, int grain_threads);
+    // Sweeps until the monitor stops them (thread `me` of `team`); thread 0
+    // writes the statistics and the final box velocity.
+    void sweep_until_converged(const SweepPlan& plan, int me, int team, SpinBarrier& barrier,
+                               SolveStats& stats, double& Ly_rate);
+    // This thread's strips of one parity, with their sums into `sums`.
+    void sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward, bool move,
+                    double beta, double Ly_rate, SweepSums* sums, int me, int team);
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
                           double penetration_tolerance, bool track_overlap);
     // The rows first, first + step, ... up to stop (exclusive) of one strip.
@@ -239,6 +178,10 @@ private:
     mutable std::vector<ContactResidual> strip_residual_;
     ContactResidual residual_at(const GrainMotion* motion, double dilation_rate,
                                 std::vector<double>* per_row, int threads) const;
+    // One strip's residual: on the blocks (from_blocks; impulses current
+    // only during and after a solve) or on the rows, per row if asked.
+    ContactResidual strip_residual(int strip, const GrainMotion* motion, double dilation_rate,
+                                   bool from_blocks, std::vector<double>* per_row) const;
     // strip_residual(s) for every strip on `threads`, added in strip order
     // (the same numbers for any thread count).
     template <class StripResidual>
@@ -257,15 +200,5 @@ private:
     int build_team_ = 1;  // threads the last build() used (also for the blocks)
     bool wait_passively_ = threads_wait_passively();  // how the barrier waits
 };
-
-// Lexicographic order used for warm-start matching.
-inline bool contact_key_less(int32_t ai, int32_t aj, const ImageShift& ak, int32_t bi,
-                             int32_t bj, const ImageShift& bk) {
-    if (ai != bi) return ai < bi;
-    if (aj != bj) return aj < bj;
-    if (ak.ky != bk.ky) return ak.ky < bk.ky;
-    if (ak.kx != bk.kx) return ak.kx < bk.kx;
-    return ak.kz < bk.kz;
-}
 
 }  // namespace granular
