@@ -111,8 +111,14 @@ if(GRANULAR_TESTS)
   target_link_libraries(granular-tests PRIVATE granular GTest::gtest GTest::gtest_main granular_warnings)
   # Passive waiting: ctest runs tests side by side, and spinning OpenMP
   # threads on an oversubscribed machine make barriers take milliseconds.
+  # A test that skips (e.g. the vector-kernel tests of a portable build) is
+  # listed by ctest as "Skipped", not counted as passed.
   gtest_discover_tests(granular-tests DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE
+                                  SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  if(GRANULAR_NATIVE)
+    target_compile_definitions(granular-tests PRIVATE GRANULAR_NATIVE_BUILD=1)
+  endif()
   add_test(NAME cli_end_to_end
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cpp/cli_test.sh $<TARGET_FILE:granular-shear>)
   set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)

@@ -696,6 +696,22 @@ TEST(ConjugateGradient, StripByStripMovesAreTheMoveOfAllGrains) {
 
 // The vector kernel (row_blocks.hpp) against the scalar sweep.
 
+TEST(RowBlocks, ANativeBuildHasTheVectorKernelWhereTheCpuHasAvx2AndFma) {
+    // The kernel tests below skip where there is no kernel; this one makes
+    // sure that this happens only where there can be none, and says so.
+#ifdef GRANULAR_NATIVE_BUILD
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+        EXPECT_TRUE(RowBlocks::available())
+            << "-march=native on a CPU with AVX2 and FMA built no vector kernel";
+    else
+        GTEST_SKIP() << "this CPU has no AVX2/FMA: the vector-kernel tests do not run";
+#else
+    GTEST_SKIP() << "portable build (GRANULAR_NATIVE=OFF): the vector-kernel tests do not run, "
+                    "the sweeps use the scalar kernel ("
+                 << RowBlocks::instruction_set() << ")";
+#endif
+}
+
 TEST(RowBlocks, BlocksCoverEveryRowOnceWithDistinctGrains) {
     if (!RowBlocks::available()) GTEST_SKIP() << "built without AVX-512 or AVX2/FMA";
     const Simulation& sim = sheared_packing(0.3);
