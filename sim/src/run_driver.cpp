@@ -20,8 +20,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // 02: the frame writer's state follows the simulation's; 03: the count of
 // steps stopped by max_sweeps (0.7); 04: the capped shear steps and the
-// histogram of the velocity residual, and the instruction set of the build (0.7.2).
-constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '4'};
+// histogram of the velocity residual, and the instruction set of the build (0.7.2);
+// 05: the same bytes, but the frames of trajectory.xyz carry masses and momenta,
+// so a run begun by an 04 build is refused rather than continued with frames
+// of two layouts in one file.
+constexpr char kCheckpointMagic[8] = {'G', 'S', 'C', 'K', 'P', 'T', '0', '5'};
 
 std::string utc_now() {
     std::time_t t = std::time(nullptr);

@@ -160,26 +160,33 @@ void TrajectoryWriter::write_frame(const Simulation& sim) {
 
 // Extended XYZ: the Lees–Edwards offset is the tilt of the y cell vector, so
 // the periodic images of the sheared cell are the lattice translates.
-// Velocities are lab-frame (the affine dilation of y included).
+// Velocities are lab-frame (the affine dilation of y included). They are
+// written twice: as `velo` (the name OVITO reads) and as `momenta` with the
+// grain's `masses` (the simulator's own m = rho 4/3 pi r^3), since ASE takes
+// velocities only as momenta / masses. The new columns come last, so a reader
+// by column position sees the columns of earlier versions unchanged.
 void TrajectoryWriter::write_xyz(const Simulation& sim) {
     const Grains& g = sim.grains();
     const ShearedCell& c = sim.cell();
     std::string buf;
-    buf.reserve(g.size() * 150 + 512);
+    buf.reserve(g.size() * 220 + 512);
     put(buf, "%zu\n", g.size());
     put(buf,
         "Lattice=\"%.10g 0 0 %.10g %.10g 0 0 0 %.10g\" "
-        "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:omega:R:3 "
+        "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:omega:R:3:masses:R:1:momenta:R:3 "
         "Time=%.12g Strain=%.12g Offset=%.12g Step=%lld Frame=%lld pbc=\"T T T\"\n",
         c.Lx, c.shear_offset, c.Ly, c.Lz, sim.time(), sim.strain(), c.shear_offset,
         static_cast<long long>(sim.steps()), static_cast<long long>(state_.frames));
     const double dilation = c.dilation_rate();
     for (std::size_t i = 0; i < g.size(); ++i) {
         const Vec3& x = g.position[i];
-        const Vec3& v = g.velocity[i];
+        const Vec3 v(g.velocity[i].x(), g.velocity[i].y() + dilation * x.y(), g.velocity[i].z());
         const Vec3& w = g.spin[i];
-        put(buf, "X %.10g %.10g %.10g %.10g %.8g %.8g %.8g %.8g %.8g %.8g\n", x.x(), x.y(), x.z(),
-            g.radius[i], v.x(), v.y() + dilation * x.y(), v.z(), w.x(), w.y(), w.z());
+        const double m = g.mass(i);
+        put(buf,
+            "X %.10g %.10g %.10g %.10g %.8g %.8g %.8g %.8g %.8g %.8g %.12g %.12g %.12g %.12g\n",
+            x.x(), x.y(), x.z(), g.radius[i], v.x(), v.y(), v.z(), w.x(), w.y(), w.z(), m,
+            m * v.x(), m * v.y(), m * v.z());
     }
     xyz_ << buf;
     state_.xyz_bytes = flushed_size(xyz_, dir_ / kXyz);

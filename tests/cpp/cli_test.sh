@@ -109,6 +109,15 @@ if [ $rc -eq 3 ]; then
     && fail "resume on another instruction set accepted"
   [ "$(printf '%s\n' "$msg" | wc -l)" -eq 1 ] && printf '%s' "$msg" | grep -q "instruction set\|build for" \
     || fail "resume on another instruction set: unclear error: $msg"
+  # A checkpoint of the format before (04: frames without masses and momenta)
+  # is refused with one line, not continued with frames of two layouts.
+  cp -r "$work/cut.partial" "$work/old.partial"
+  perl -pi -e 's/^GSCKPT05/GSCKPT04/' "$work/old.partial/checkpoint.bin"
+  head -c 8 "$work/old.partial/checkpoint.bin" | grep -q '^GSCKPT04$' || fail "checkpoint magic not found"
+  msg=$("$bin" --config "$work/run.toml" --out "$work/old" --quiet --resume 2>&1) \
+    && fail "resume of a format-04 checkpoint accepted"
+  [ "$(printf '%s\n' "$msg" | wc -l)" -eq 1 ] && printf '%s' "$msg" | grep -q "not a checkpoint of this simulator version" \
+    || fail "resume of a format-04 checkpoint: unclear error: $msg"
   "$bin" --config "$work/run.toml" --out "$work/cut" --quiet --resume || fail "resume failed"
 else
   echo "note: run finished (rc=$rc) before the signal; resume not exercised"

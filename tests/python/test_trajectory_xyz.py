@@ -1,14 +1,17 @@
 """trajectory.xyz read by ASE (python3-ase), an independent extended-XYZ
 reader: every frame, with the sheared cell, radii and velocities that the
-simulator wrote elsewhere (timeseries.csv, snapshot.csv, summary.json)."""
+simulator wrote elsewhere (timeseries.csv, snapshot.csv, summary.json), and
+ASE's own masses and velocities (get_masses, get_velocities: from the
+`masses` and `momenta` columns) equal to the grains' masses and to `velo`."""
 import json
+import math
 
 import numpy as np
 import pytest
 
 import ase.io as ase_io  # python3-ase (Makefile DEB_PACKAGES); never skipped
 
-from conftest import FRAMES_EXPECTED, xyz_frames
+from conftest import FRAMES_CONFIG, FRAMES_EXPECTED, run_simulator, xyz_frames
 
 PRINTED = 1e-9  # relative: positions and cell are printed with 10 digits
 
@@ -16,6 +19,27 @@ PRINTED = 1e-9  # relative: positions and cell are printed with 10 digits
 @pytest.fixture(scope="module")
 def frames(frames_run):
     return ase_io.read(frames_run / "trajectory.xyz", index=":", format="extxyz")
+
+
+# The frames run at another density (its default is 1, where a mass written
+# as the volume alone would pass) and with a final frame only.
+DENSITY = 2.5
+DENSE_CONFIG = FRAMES_CONFIG.replace("seed = 4\n", f"seed = 4\ndensity = {DENSITY}\n") \
+    .replace("strain = 0.5\n", "strain = 0.2\n").replace("contacts = true\n", "")
+
+
+@pytest.fixture(scope="module")
+def dense_frames(tmp_path_factory):
+    assert f"density = {DENSITY}" in DENSE_CONFIG and "strain = 0.2" in DENSE_CONFIG
+    out = tmp_path_factory.mktemp("dense") / "run"
+    result = run_simulator(DENSE_CONFIG, out)
+    assert result.returncode == 0, result.stderr
+    return ase_io.read(out / "trajectory.xyz", index=":", format="extxyz")
+
+
+def grain_mass(atoms, density):
+    """The simulator's mass of a solid sphere, from the written radius."""
+    return density * 4.0 / 3.0 * math.pi * atoms.arrays["radius"] ** 3
 
 
 @pytest.fixture(scope="module")
@@ -81,3 +105,24 @@ def test_velocities_and_spins_are_per_grain_vectors(frames):
         slope = np.polyfit(a.positions[:, 1], v[:, 0], 1)[0]
         assert 0.005 < slope < 0.04
         assert np.abs(w).max() > 0
+
+
+@pytest.mark.parametrize("density", [1.0, DENSITY])
+def test_ase_masses_and_velocities_are_the_grains(frames, dense_frames, density):
+    """ASE's get_velocities() is momenta / masses (zero without them); both
+    must give the written lab-frame velocity `velo` and the grain's own mass
+    rho 4/3 pi r^3 (r printed with 10 digits: up to 1.5e-9 relative in r^3)."""
+    run = frames if density == 1.0 else dense_frames
+    assert len(run) >= 2
+    for a in run:
+        masses = a.get_masses()
+        assert masses == pytest.approx(grain_mass(a, density), rel=2e-9)
+        assert len(set(np.round(masses, 6))) > 10  # polydisperse: one mass per grain
+        velo = a.arrays["velo"]
+        assert np.abs(velo).max() > 0
+        # velo is printed with 8 digits, momenta and masses with 12
+        assert np.allclose(a.get_velocities(), velo, rtol=1e-7, atol=1e-14)
+        assert np.allclose(a.get_momenta(), masses[:, None] * velo, rtol=1e-7, atol=1e-14)
+        # ASE's kinetic energy, the translational part of the grains' energy
+        assert a.get_kinetic_energy() == pytest.approx(
+            0.5 * (masses * (velo ** 2).sum(axis=1)).sum(), rel=1e-7)
