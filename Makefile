@@ -48,7 +48,8 @@ CMAKE_ARGS ?=
 all: sim
 
 # $(call deb_check,SET-NAME,PACKAGES): installs the missing packages as root
-# on Debian; elsewhere prints the command to run and stops.
+# on Debian; elsewhere prints the command to run and stops. The install holds
+# a lock, so that the sets of a `make -j` do not run apt-get side by side.
 define deb_check
 	@missing=""; \
 	for p in $(2); do \
@@ -57,7 +58,8 @@ define deb_check
 	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && [ -f /etc/debian_version ]; then \
 	    echo "setup ($(1)): installing$$missing"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null || exit 1; \
+	    { flock 9; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; } \
+	      9>/tmp/granular-shear-setup.lock || exit 1; \
 	  else \
 	    echo "setup ($(1)): missing Debian packages. Run:"; \
 	    echo "  sudo apt-get install$$missing"; \
