@@ -72,10 +72,8 @@ endef
 # $(call python_check,SET-NAME,MODULES)
 define python_check
 	@test -x $(PYTHON) || { echo "setup ($(1)): $(PYTHON) not found (set PYTHON=...)"; exit 1; }
-	@$(PYTHON) -c "import $(subst $(space),$(comma),$(strip $(2)))" 2>/dev/null || { echo "setup ($(1)): $(PYTHON) cannot import one of: $(strip $(2))"; exit 1; }
+	@$(PYTHON) -c "import importlib.util, sys; m = [n for n in sys.argv[1:] if importlib.util.find_spec(n) is None]; m and sys.exit('setup ($(1)): $(PYTHON) cannot import ' + ', '.join(m))" $(2)
 endef
-comma := ,
-space := $(subst ,, )
 
 ifeq ($(SKIP_SETUP),1)
 setup setup-build setup-python setup-test setup-paper setup-slurm:
