@@ -20,7 +20,7 @@ def test_citation_names_the_build_version_and_the_paper():
     assert versions == [cmake_version()]
     assert re.search(r"^license: MIT$", text, re.M)
     assert "Collective rheology in quasi static shear flow of granular media" in text
-    assert "arXiv:1009.3878" in text
+    assert re.search(r"family-names: Unger", text)
 
 
 def test_changelog_newest_release_is_the_build_version():
