@@ -416,6 +416,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
                                 double dt, const StoppingCriterion& stop) {
     const double box_gain = box_free_update(cell, grains, barostat, dt);
     if (rows_.empty()) {
+        cell.Ly_rate = bounded_box_rate(cell.Ly_rate, barostat);
         SolveStats stats;
         stats.converged = true;
         return stats;
@@ -441,6 +442,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     }
     SweepPlan plan;
     plan.stop = stop;
+    plan.barostat = barostat;
     plan.box_gain = box_gain;
     plan.dt = dt;
     plan.Ly = cell.Ly;
@@ -452,11 +454,11 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     if (record_changes_) start_conjugate_gradient(plan.per_strip_moves, grain_threads);
     if (stop.rule == StoppingRule::Velocity) strip_residual_.assign(schedule_.strips, ContactResidual{});
     SolveStats stats;
-    double Ly_rate = cell.Ly_rate;
+    double box = cell.Ly_rate;  // before the bound: the barostat's own velocity
     run_sweep_team(threads_, wait_passively_, [&](int me, int team, SpinBarrier& barrier) {
-        sweep_until_converged(plan, me, team, barrier, stats, Ly_rate);
+        sweep_until_converged(plan, me, team, barrier, stats, box);
     });
-    cell.Ly_rate = Ly_rate;
+    cell.Ly_rate = bounded_box_rate(box, barostat);
     if (use_blocks_) blocks_.store_impulses(rows_, build_team_);
     unpack_motion(motion_, grains, grain_threads);
     return stats;
@@ -485,10 +487,13 @@ void ContactSolver::start_conjugate_gradient(bool per_strip_moves, int grain_thr
 // passes only once it has read it.
 void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int team,
                                           SpinBarrier& barrier, SolveStats& stats,
-                                          double& Ly_rate_out) {
-    double Ly_rate = Ly_rate_out;
+                                          double& box_out) {
+    // The box's velocity follows the impulses (box); the contacts see it
+    // within its bound (Ly_rate). Without a bound the two are the same number.
+    double box = box_out;
+    double Ly_rate = bounded_box_rate(box, plan.barostat);
     ConvergenceMonitor monitor(plan.stop, plan.stress_yy);
-    ConjugateMoves conjugate(Ly_rate);
+    ConjugateMoves conjugate(box);
     const int strips = schedule_.strips, parities = schedule_.parities();
     while (monitor.more_sweeps()) {
         const int s = monitor.sweeps();
@@ -501,7 +506,8 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
         const double beta = move ? conjugate.beta(s) : 0.0;
         if (move) {
             if (!plan.per_strip_moves) move_all_grains(beta);
-            conjugate.move_box(beta, Ly_rate);
+            conjugate.move_box(beta, box);
+            Ly_rate = bounded_box_rate(box, plan.barostat);
             monitor.shift_stress(conjugate.move_stress(beta));
         }
         SweepSums total;
@@ -515,7 +521,8 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
                 d_syy += sums[strip].d_syy;
                 total.add(sums[strip]);
             }
-            Ly_rate += plan.box_gain * d_syy;
+            box += plan.box_gain * d_syy;
+            Ly_rate = bounded_box_rate(box, plan.barostat);
         }
         monitor.end_sweep(total);
         if (monitor.overlap_check_due()) {
@@ -546,7 +553,7 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
     }
     if (me == 0) {
         stats = monitor.stats();
-        Ly_rate_out = Ly_rate;
+        box_out = box;
     }
 }
 

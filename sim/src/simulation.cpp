@@ -195,6 +195,7 @@ StepReport Simulation::step(const StepControl& control) {
     const std::clock_t cpu_solve = std::clock();
     BarostatState baro = barostat_;
     baro.enabled = control.barostat;
+    baro.max_rate = control.max_dilation_rate * cell_.Ly;
     if (!control.barostat) cell_.Ly_rate = 0.0;
     const SolveStats stats = solver_.solve(cell_, grains_, baro, dt_, stopping_criterion());
     report.solve_seconds = seconds_since(t_solve);
@@ -202,10 +203,6 @@ StepReport Simulation::step(const StepControl& control) {
     contact_updates += static_cast<long long>(solver_.rows().size()) * stats.sweeps;
 
     auto t_other = Clock::now();
-    if (control.max_dilation_rate > 0.0) {
-        const double cap = control.max_dilation_rate * cell_.Ly;
-        cell_.Ly_rate = std::clamp(cell_.Ly_rate, -cap, cap);
-    }
     // The residual of a shear step (the preparation's is not reported).
     if (control.shear) {
         const ContactResidual r =

@@ -373,6 +373,29 @@ TEST(StoppingRule, VelocityRuleHoldsOnlyWhileShearingInUnitsOfTheShear) {
     }
 }
 
+TEST(BarostatBound, HoldsWhereTheImpulsesSeeIt) {
+    // While the packing is prepared |dLy/dt| is bounded. The bound acts inside
+    // the solve, so that the step's impulses solve the contact problem at the
+    // box velocity the step then moves the box with (bounded after the solve,
+    // as up to 0.7.2, the contacts saw another box velocity than the one used).
+    const Simulation& sim = sheared_packing(0.3);
+    StepProblem free = step_problem(sim);
+    const StoppingCriterion strict = impulse_rule(1e-14, 200000);
+    ASSERT_TRUE(free.solver.solve(free.cell, free.g, free.baro, sim.dt(), strict).converged);
+    ASSERT_GT(std::abs(free.cell.Ly_rate), 0.0);
+    StepProblem bounded = step_problem(sim);
+    bounded.baro.max_rate = 0.25 * std::abs(free.cell.Ly_rate);  // binds
+    ASSERT_TRUE(
+        bounded.solver.solve(bounded.cell, bounded.g, bounded.baro, sim.dt(), strict).converged);
+    EXPECT_DOUBLE_EQ(std::abs(bounded.cell.Ly_rate), bounded.baro.max_rate);
+    // The contacts' laws hold at the bounded box velocity ...
+    EXPECT_LT(bounded.solver.fixed_point_residual(bounded.cell, bounded.g), 1e-9);
+    // ... and the free solution, bounded afterwards, violates them.
+    ShearedCell clipped = free.cell;
+    clipped.Ly_rate = bounded_box_rate(free.cell.Ly_rate, bounded.baro);
+    EXPECT_GT(free.solver.fixed_point_residual(clipped, free.g), 1e-4);
+}
+
 TEST(StoppingRule, PreparationKeepsTheToleranceAndShearTightensIt) {
     // At I = 5e-4 a shear step moves the contacts a tenth of what one at the
     // reference strain per step does: its impulse tolerance is a tenth too.

@@ -97,15 +97,17 @@ private:
     // What every thread of a solve's team reads and no thread writes.
     struct SweepPlan {
         StoppingCriterion stop;
+        BarostatState barostat;
         double box_gain = 0.0, dt = 0.0, Ly = 0.0;
         double stress_yy = 0.0;  // sum b_y R_y of the warm start
         bool track_overlap = false, per_strip_moves = false;
     };
     void start_conjugate_gradient(bool per_strip_moves, int grain_threads);
-    // Sweeps until the monitor stops them (thread `me` of `team`); thread 0
-    // writes the statistics and the final box velocity.
+    // Sweeps until the monitor stops them (thread `me` of `team`), from the
+    // box velocity `box` (before its bound); thread 0 writes the statistics
+    // and the final box velocity.
     void sweep_until_converged(const SweepPlan& plan, int me, int team, SpinBarrier& barrier,
-                               SolveStats& stats, double& Ly_rate);
+                               SolveStats& stats, double& box);
     // This thread's strips of one parity, with their sums into `sums`.
     void sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward, bool move,
                     double beta, double Ly_rate, SweepSums* sums, int me, int team);
