@@ -1,4 +1,4 @@
-"""Seconds per estimated grain-step of finished runs: what pipeline/cost.py's
+"""Seconds per estimated grain-step of finished runs: what pipeline/run/cost.py's
 DEFAULT_RATE_BY_INERTIA is measured from.
 
     python3 bench/measured_rates.py [--version 0.6] results/quick [more folders ...]
@@ -19,7 +19,7 @@ import tomllib
 from collections import defaultdict
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from pipeline import simconfig  # noqa: E402
+from pipeline.run import simconfig  # noqa: E402
 
 
 def finished_runs(folder):

@@ -13,8 +13,8 @@ import json
 import sys
 from pathlib import Path
 
-from pipeline.tables import TableError, load_tables
-from pipeline.values import validate, values_path
+from pipeline.analysis.tables import TableError, load_tables
+from pipeline.values.stage import validate, values_path
 
 from . import FIGURES
 from .common import Context

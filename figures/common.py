@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import matplotlib
 
-from pipeline.measured import finite, mean_and_err  # noqa: F401  (used by the figures)
-from pipeline.profile_fits import curve
-from pipeline.tables import Tables
+from pipeline.analysis.measured import finite, mean_and_err  # noqa: F401  (used by the figures)
+from pipeline.analysis.profile_fits import curve
+from pipeline.analysis.tables import Tables
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -7,7 +7,7 @@ marks the system, the marker the calibration of ell: on system A alone (open
 circles; A's own mu_eff is then an input, not a prediction) or on all three
 systems (filled squares).  The dashed line is perfect agreement.
 
-values.json["model"] is what pipeline.nonlocal_model.predict returned.
+values.json["model"] is what pipeline.models.nonlocal_model.predict returned.
 """
 from __future__ import annotations
 

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from figures import FIGURES
-from pipeline.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
+from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,

@@ -13,16 +13,18 @@ import sys
 
 from jsonschema import ValidationError
 
-from . import analysis, cache, cost, runner, runsets, status_view
-from .local_executor import LocalExecutor
-from . import values as values_stage
-from .paper_comparison import ComparisonError
-from .profile_fits import FitError
-from .tables import TableError
-from .profile import ProfileError, SET_NAMES, load_profile
-from .results_lock import LockedError, ResultsLock
-from .slurm_executor import SlurmExecutor, SlurmOptions
-from .slurm_queue import SlurmError
+from .run import cache, cost, runner, runsets
+from .run.profile import ProfileError, SET_NAMES, load_profile
+from .run.results_lock import LockedError, ResultsLock
+from .executors import status_view
+from .executors.local_executor import LocalExecutor
+from .executors.slurm_executor import SlurmExecutor, SlurmOptions
+from .executors.slurm_queue import SlurmError
+from .analysis import stage as analysis_stage
+from .analysis.profile_fits import FitError
+from .analysis.tables import TableError
+from .values import stage as values_stage
+from .values.paper_comparison import ComparisonError
 
 DEFAULT_BINARY = "build/bin/granular-shear"
 DEFAULT_RESULTS = "results"
@@ -218,8 +220,8 @@ def command_cancel(args, profile, runs, version):
 
 def command_analyse(args, profile, version):
     try:
-        tables, warnings = analysis.analyse(profile, version, args.results, args.allow_missing)
-    except analysis.AnalysisError as error:
+        tables, warnings = analysis_stage.analyse(profile, version, args.results, args.allow_missing)
+    except analysis_stage.AnalysisError as error:
         _error(str(error))
         return EXIT_FAILED
     for warning in warnings:

@@ -9,7 +9,7 @@ SIGKILL after a random delay, and kills every simulator that outlived it
 them running; the soak is made their subreaper to find them), as a machine
 crash would.  After each kill it checks every run of the profile:
 
-  * a run the cache takes as done (pipeline/cache.py) must be complete: its
+  * a run the cache takes as done (pipeline/run/cache.py) must be complete: its
     folder holds the same files as the uninterrupted reference run's, and
     each is identical to it (summary.json up to the wall-clock timings; the
     manifest, which records host and times, is left out);
@@ -45,8 +45,8 @@ import time
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline import cache, runsets, simconfig  # noqa: E402
-from pipeline.profile import load_profile  # noqa: E402
+from pipeline.run import cache, runsets, simconfig  # noqa: E402
+from pipeline.run.profile import load_profile  # noqa: E402
 
 PROFILE = "smoke"
 PR_SET_CHILD_SUBREAPER = 36

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import analysis
+from pipeline.analysis import stage as analysis
 
 VALUES = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
 

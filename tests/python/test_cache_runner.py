@@ -10,9 +10,9 @@ import time
 import pytest
 
 from conftest import REPO_ROOT, run_pipeline
-from pipeline import cache, runsets
-from pipeline.profile import load_profile
-from pipeline.progress import RunProgress, WorkTracker, progress_from_log, work_fraction
+from pipeline.run import cache, runsets
+from pipeline.run.profile import load_profile
+from pipeline.run.progress import RunProgress, WorkTracker, progress_from_log, work_fraction
 
 SMOKE_RUNS = len(runsets.expand(load_profile("smoke")))
 

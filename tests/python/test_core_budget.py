@@ -2,10 +2,10 @@
 them, and the last runs of a batch get the cores the others leave free."""
 import os
 
-from pipeline import runner, runsets
-from pipeline.local_executor import LocalExecutor
-from pipeline.profile import load_profile
-from pipeline.progress import StatusLine
+from pipeline.run import runner, runsets
+from pipeline.executors.local_executor import LocalExecutor
+from pipeline.run.profile import load_profile
+from pipeline.run.progress import StatusLine
 from test_local_children import RecordingPopen
 
 SYSTEMS = runsets.expand(load_profile("smoke"), ["systems"])  # three runs

@@ -5,7 +5,7 @@ import types
 
 import pytest
 
-from pipeline import cost
+from pipeline.run import cost
 
 
 # the table's own numerics at any I: a fixed tolerance and dt = 0.05 t0
@@ -66,7 +66,7 @@ def test_the_strain_step_tolerance_makes_slow_shear_costlier():
     """At I = 5e-4 the shear steps run at a tolerance of 1e-4 (simconfig
     follows the simulator's rule): 10**0.9 times the table's cost per shear
     step, the preparation at the table's."""
-    from pipeline import simconfig
+    from pipeline.run import simconfig
     slow = fake_run("critical", 5e-4, numerics={"preparation_time": 0.0})
     assert simconfig.shear_tolerance(slow.config) == pytest.approx(1e-4)
     assert simconfig.shear_tolerance(fake_run("c", 5e-3, numerics={}).config) == 1e-3
@@ -82,7 +82,7 @@ def test_the_strain_step_tolerance_makes_slow_shear_costlier():
 def test_a_longer_step_costs_more_per_step_and_less_per_strain():
     """A step of 0.1 t0 is estimated at 2**LONGER_STEP_EXPONENT times the
     table's (measured at 0.05 t0), and half as many are needed."""
-    from pipeline import simconfig
+    from pipeline.run import simconfig
     model = cost.RateModel()
     table = fake_run("inertia", 5e-3)
     longer = fake_run("inertia", 5e-3, numerics={**FIXED, "dt_scale": 0.1})
@@ -97,7 +97,7 @@ def test_a_longer_step_costs_more_per_step_and_less_per_strain():
 
 def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):
     measured = fake_run("critical", 1e-3)
-    from pipeline import simconfig
+    from pipeline.run import simconfig
     wall = 2.0 * cost.default_rate(1e-3) * simconfig.estimated_cost(measured.config)
     model = cost.RateModel([finished(tmp_path, measured, wall)])
     # Twice the default where it was measured, and twice the default's shape elsewhere.
@@ -107,7 +107,7 @@ def test_a_measured_run_sets_the_rate_of_its_neighbours_in_its_set(tmp_path):
 
 
 def test_the_same_set_is_preferred_over_a_nearer_run_of_another_set(tmp_path):
-    from pipeline import simconfig
+    from pipeline.run import simconfig
     near = fake_run("inertia", 2e-3)
     same_set = fake_run("systems", 1e-2)
     runs = [finished(tmp_path, near, 5 * cost.default_rate(2e-3) * simconfig.estimated_cost(near.config)),

@@ -1,4 +1,4 @@
-"""A run is done only when its folder matches its manifest (pipeline/cache.py).
+"""A run is done only when its folder matches its manifest (pipeline/run/cache.py).
 
 Each test damages one finished run in a way a crash, a full disk or a hand
 copy could, and checks that the run is no longer taken as done and that the
@@ -10,8 +10,8 @@ import shutil
 import pytest
 
 from conftest import run_pipeline
-from pipeline import cache, runsets
-from pipeline.profile import load_profile
+from pipeline.run import cache, runsets
+from pipeline.run.profile import load_profile
 
 RUNS = runsets.expand(load_profile("smoke"), ["critical"])
 

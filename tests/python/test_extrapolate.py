@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import curve_fit
 
-from pipeline.extrapolate import FitError, extrapolate_to_zero, fit_line, select_small_x
+from pipeline.analysis.extrapolate import FitError, extrapolate_to_zero, fit_line, select_small_x
 
 
 def statistical_errors(x, sigma):

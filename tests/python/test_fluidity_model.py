@@ -1,4 +1,4 @@
-"""The fluidity model of the two-material cell (pipeline/fluidity_model.py) against
+"""The fluidity model of the two-material cell (pipeline/models/fluidity_model.py) against
 known answers: the linear model as its I -> 0 limit, a manufactured solution of
 the full equation, a local limit, the integral (lever-rule) identity, recovery of
 a known A from synthetic data, and null entries for bad inputs."""
@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from pipeline import fluidity_model as fm
-from pipeline import model_comparison, nonlocal_model
+from pipeline.models import fluidity_model as fm
+from pipeline.values import model_comparison
+from pipeline.models import nonlocal_model
 
 LY = 66.0                  # quick-profile box height (3 x 22 radii), any value works
 MU = {0.1: 0.264, 0.2: 0.314, 0.5: 0.356}

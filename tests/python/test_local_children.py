@@ -8,10 +8,10 @@ import time
 import pytest
 
 from conftest import REPO_ROOT
-from pipeline import runner, runsets
-from pipeline.local_executor import LocalExecutor
-from pipeline.profile import load_profile
-from pipeline.progress import StatusLine
+from pipeline.run import runner, runsets
+from pipeline.executors.local_executor import LocalExecutor
+from pipeline.run.profile import load_profile
+from pipeline.run.progress import StatusLine
 
 SYSTEMS = runsets.expand(load_profile("smoke"), ["systems"])
 

@@ -1,11 +1,11 @@
-"""Tests of pipeline/nonlocal_model.py (fig12 is drawn by test_figures.py)."""
+"""Tests of pipeline/models/nonlocal_model.py (fig12 is drawn by test_figures.py)."""
 import json
 import math
 
 import numpy as np
 import pytest
 
-from pipeline import nonlocal_model as nm
+from pipeline.models import nonlocal_model as nm
 
 MU_LO, MU_UP, LY = 0.264, 0.314, 32.7
 

@@ -1,4 +1,4 @@
-"""Bond order Q6 of a Lees–Edwards cell (pipeline/ordering.py) and its use:
+"""Bond order Q6 of a Lees–Edwards cell (pipeline/analysis/ordering.py) and its use:
 ordered runs are left out of the critical fits."""
 import itertools
 import math
@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline import analysis, ordering
+from pipeline.analysis import stage as analysis, ordering
 
 
 def fcc(cells, spacing):
@@ -102,8 +102,8 @@ def test_too_few_disordered_runs_is_an_error():
 
 def test_the_measured_mu_of_i_left_to_the_fluidity_model_has_no_ordered_run():
     from types import SimpleNamespace
-    from pipeline import values
-    from pipeline.tables import Table
+    from pipeline.values import stage as values
+    from pipeline.analysis.tables import Table
     table = Table({"friction": np.array([0.1, 0.1, 0.1]), "inertia": np.array([1e-3, 2e-3, 4e-3]),
                    "mu_eff": np.array([0.26, 0.21, 0.27]), "mu_eff_err": np.full(3, 1e-3),
                    "q6": np.array([0.05, 0.41, np.nan])})

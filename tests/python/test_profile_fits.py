@@ -1,11 +1,11 @@
-"""The cos/cosh fits of pipeline/profile_fits.py: known profiles, the shape
+"""The cos/cosh fits of pipeline/analysis/profile_fits.py: known profiles, the shape
 found from the data, and errors that hold under neighbour-correlated noise."""
 import math
 
 import numpy as np
 import pytest
 
-from pipeline.profile_fits import FitError, fit_system, interface_mask
+from pipeline.analysis.profile_fits import FitError, fit_system, interface_mask
 from synthetic_tables import correlated_noise, two_material_profile
 
 LY = 85.0

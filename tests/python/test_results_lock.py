@@ -5,7 +5,7 @@ import sys
 import time
 
 from conftest import REPO_ROOT, run_pipeline
-from pipeline.results_lock import FILE_NAME
+from pipeline.run.results_lock import FILE_NAME
 
 
 def start_slow_run(fake_binary, results, *extra):

@@ -5,8 +5,8 @@ import tomllib
 import pytest
 
 from conftest import run_pipeline
-from pipeline import cache, runsets, simconfig, tomlwrite
-from pipeline.profile import ProfileError, load_profile
+from pipeline.run import cache, runsets, simconfig, tomlwrite
+from pipeline.run.profile import ProfileError, load_profile
 
 FULL_PROFILES = ("quick", "paper")
 ALL_PROFILES = ("smoke", "quick", "paper")
@@ -225,5 +225,5 @@ def test_bad_profile_values_are_one_line_errors(smoke_copy, fake_binary, old, ne
 
 def test_profile_errors_name_the_key():
     with pytest.raises(ProfileError, match="missing key sets"):
-        from pipeline.profile import PROFILE
+        from pipeline.run.profile import PROFILE
         PROFILE({"profile": {}}, "")

@@ -18,9 +18,9 @@ import time
 import pytest
 
 from conftest import REAL_BINARY, REPO_ROOT, run_pipeline
-from pipeline import cache, runsets
-from pipeline.profile import load_profile
-from pipeline.slurm_state import SlurmState
+from pipeline.run import cache, runsets
+from pipeline.run.profile import load_profile
+from pipeline.executors.slurm_state import SlurmState
 
 CLUSTER_SCRIPT = REPO_ROOT / "tests" / "slurm" / "one_node_cluster.sh"
 # Wall-clock figures: they differ between any two runs, local or not.

@@ -6,8 +6,9 @@ import math
 import pytest
 
 from conftest import REAL_BINARY, run_pipeline
-from pipeline import analysis, runsets
-from pipeline.profile import load_profile
+from pipeline.analysis import stage as analysis
+from pipeline.run import runsets
+from pipeline.run.profile import load_profile
 
 PROFILE = load_profile("smoke")
 RUNS = runsets.expand(PROFILE)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from conftest import run_module
-from pipeline import nonlocal_model, values as values_stage
-from pipeline.tables import load_tables
+from pipeline.models import nonlocal_model
+from pipeline.values import stage as values_stage
+from pipeline.analysis.tables import load_tables
 from synthetic_tables import (FRICTION_SWEEP, FRICTION_SWEEP_INERTIA, SYSTEMS_TRUTH,
                               mu_crit_of, phi_crit_of, true_state, write_synthetic_results)
 

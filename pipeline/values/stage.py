@@ -6,7 +6,7 @@ reads ``R/P/tables/`` (the CSV tables, critical.json, provenance.json),
 runs the cos/cosh fits of the two-material profiles, the derived findings,
 the nonlocal model, the fluidity model (with the measured μ(I)), the two
 models side by side and the comparison with the paper's numbers, and writes
-``R/P/values.json``, validated against ``pipeline/values.schema.json``
+``R/P/values.json``, validated against ``pipeline/values/values.schema.json``
 (every field documented there: meaning, unit, origin).  Any failing step
 raises: nothing becomes a silent null.
 """
@@ -18,10 +18,12 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 
-from . import findings, fluidity_model, model_comparison, nonlocal_model, ordering, paper_comparison
-from .measured import jsonable
-from .profile_fits import fit_system
-from .tables import SYSTEMS, Tables, load_tables
+from ..analysis import ordering
+from ..models import fluidity_model, nonlocal_model
+from . import findings, model_comparison, paper_comparison
+from ..analysis.measured import jsonable
+from ..analysis.profile_fits import fit_system
+from ..analysis.tables import SYSTEMS, Tables, load_tables
 
 SCHEMA_FILE = Path(__file__).with_name("values.schema.json")
 DEFAULT_SKIP_LAYERS = 1

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .measured import finite, jsonable
+from ..analysis.measured import finite, jsonable
 
 QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
 # (model key in the output, values.json key, prediction block)
@@ -104,7 +104,7 @@ def comparison(values: dict, measured_profiles: dict) -> dict:
 
 
 # ---------------------------------------------------------------------------
-# Markdown table from a values.json:  python3 -m pipeline.model_comparison VALUES
+# Markdown table from a values.json:  python3 -m pipeline.values.model_comparison VALUES
 # ---------------------------------------------------------------------------
 
 def _cell(rec, digits=4):

@@ -12,7 +12,7 @@ with ``tau = sigma_xy/sigma_yy`` uniform, ``mu_crit`` piecewise constant
 ``ell**2 g'`` continuous at both interfaces (``y_int`` and ``0 == Ly``) and
 ``g`` periodic.  ``tau`` is the ground-state eigenvalue: the only one with a
 positive periodic ``g``.  The derivation and its checks are written up in
-``pipeline/NONLOCAL_MODEL.md``.
+``pipeline/models/NONLOCAL_MODEL.md``.
 
 Contents
 --------
@@ -38,7 +38,8 @@ import numpy as np
 from scipy import linalg, optimize, sparse
 from scipy.sparse import linalg as sparse_linalg
 
-from .measured import jsonable, mean_and_err, measured, record
+from ..analysis.measured import jsonable, mean_and_err, measured, record
+from .cell import as_number, check_geometry, find_material, layer_width, mc_stat, overlap
 
 DIAMETER = 2.0              # monodisperse grains of radius 1
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
@@ -55,13 +56,6 @@ class CalibrationError(ValueError):
 # ---------------------------------------------------------------------------
 # Analytic ground state
 # ---------------------------------------------------------------------------
-
-def _check_geometry(y_int, Ly):
-    if not (np.isfinite(Ly) and Ly > 0):
-        raise ValueError(f"Ly must be positive, got {Ly!r}")
-    if not (0.0 < y_int < Ly):
-        raise ValueError(f"interface must lie inside (0, Ly), got y_int={y_int!r}, Ly={Ly!r}")
-
 
 def volume_average_mu(mu_lo, mu_up, y_int, Ly):
     """Thickness-weighted mean of mu_crit: the ell -> infinity limit of tau.
@@ -203,7 +197,7 @@ def solve_analytic(mu_lo, mu_up, y_int, Ly, ell, ell_up=None, n_grid=PROFILE_POI
     mu_lo, mu_up, y_int, Ly, ell = (float(a) for a in (mu_lo, mu_up, y_int, Ly, ell))
     ell_lo = ell
     ell_hi = ell if ell_up is None else float(ell_up)
-    _check_geometry(y_int, Ly)
+    check_geometry(y_int, Ly)
     if not (ell_lo > 0 and ell_hi > 0):
         raise ValueError(f"ell must be positive, got {ell_lo!r}, {ell_hi!r}")
     if not (math.isfinite(mu_lo) and math.isfinite(mu_up)):
@@ -294,7 +288,7 @@ def layer_average_profile(sol, y_centres, width=None):
     """Exact average of the analytic profile over layers centred on y_centres."""
     y_centres = np.asarray(y_centres, dtype=float)
     if width is None:
-        width = _layer_width(y_centres, sol["Ly"])
+        width = layer_width(y_centres, sol["Ly"])
     return (analytic_cumulative(sol, y_centres + width / 2)
             - analytic_cumulative(sol, y_centres - width / 2)) / width
 
@@ -344,11 +338,6 @@ def discrete_ground_state(mu_cells, ell2_faces, h, dense_max=1500):
     return tau, g / g.mean()
 
 
-def _overlap(a, b, lo, hi):
-    """Length of [a, b] intersected with [lo, hi] (elementwise)."""
-    return np.clip(np.minimum(b, hi) - np.maximum(a, lo), 0.0, None)
-
-
 def discrete_two_material(mu_lo, mu_up, y_int, Ly, ell, n, ell_up=None):
     """Finite-volume ground state on n equal cells of [0, Ly].
 
@@ -357,18 +346,18 @@ def discrete_two_material(mu_lo, mu_up, y_int, Ly, ell, n, ell_up=None):
     the stretch between the two neighbouring cell centres (exact flux
     continuity for piecewise-constant ell).  Returns (tau, y_centres, g/<g>).
     """
-    _check_geometry(y_int, Ly)
+    check_geometry(y_int, Ly)
     ell_lo = float(ell)
     ell_hi = ell_lo if ell_up is None else float(ell_up)
     h = Ly / n
     edges = np.arange(n + 1) * h
     a, b = edges[:-1], edges[1:]
-    f_lo = _overlap(a, b, 0.0, y_int) / h
+    f_lo = overlap(a, b, 0.0, y_int) / h
     mu_cells = mu_lo * f_lo + mu_up * (1 - f_lo)
     centres = (a + b) / 2
     # stretch [c_i, c_i + h] around face i (wrapping through Ly = 0)
     s0, s1 = centres, centres + h
-    len_lo = _overlap(s0, s1, 0.0, y_int) + _overlap(s0, s1, Ly, Ly + y_int)
+    len_lo = overlap(s0, s1, 0.0, y_int) + overlap(s0, s1, Ly, Ly + y_int)
     inv = (len_lo / ell_lo ** 2 + (h - len_lo) / ell_hi ** 2) / h
     tau, g = discrete_ground_state(mu_cells, 1.0 / inv, h)
     return tau, centres, g
@@ -377,16 +366,6 @@ def discrete_two_material(mu_lo, mu_up, y_int, Ly, ell, n, ell_up=None):
 # ---------------------------------------------------------------------------
 # Lever rule (parameter free)
 # ---------------------------------------------------------------------------
-
-def _layer_width(y, Ly):
-    y = np.asarray(y, dtype=float)
-    if y.size >= 2:
-        d = np.diff(np.sort(y))
-        d = d[d > 0]
-        if d.size:
-            return float(np.median(d))
-    return float(Ly) / max(y.size, 1)
-
 
 def strain_weights(y, shear_rate_ratio, y_int, Ly, width=None):
     """(W_lo, W_up): integral of the layer profile over each material.
@@ -398,10 +377,10 @@ def strain_weights(y, shear_rate_ratio, y_int, Ly, width=None):
     y = np.asarray(y, dtype=float)
     r = np.asarray(shear_rate_ratio, dtype=float)
     if width is None:
-        width = _layer_width(y, Ly)
+        width = layer_width(y, Ly)
     a, b = y - width / 2, y + width / 2
-    in_lo = (_overlap(a, b, 0.0, y_int) + _overlap(a, b, Ly, Ly + y_int)
-             + _overlap(a, b, -Ly, -Ly + y_int))
+    in_lo = (overlap(a, b, 0.0, y_int) + overlap(a, b, Ly, Ly + y_int)
+             + overlap(a, b, -Ly, -Ly + y_int))
     in_lo = np.clip(in_lo, 0.0, width)
     ok = np.isfinite(r) & np.isfinite(y)
     W_lo = float(np.sum((r * in_lo)[ok]))
@@ -449,7 +428,7 @@ def calibrate_ell(mu_eff_measured, mu_lo, mu_up, y_int, Ly):
     window.  Raises ``CalibrationError`` otherwise.
     """
     mu_eff, mu_lo, mu_up, y_int, Ly = (float(a) for a in (mu_eff_measured, mu_lo, mu_up, y_int, Ly))
-    _check_geometry(y_int, Ly)
+    check_geometry(y_int, Ly)
     if not all(math.isfinite(v) for v in (mu_eff, mu_lo, mu_up)):
         raise CalibrationError("mu_eff or mu_crit is not a finite number")
     if abs(mu_up - mu_lo) < _FLAT_TOL:
@@ -531,51 +510,8 @@ def calibrate_ell_global(mu_eff, err, mu_lo, mu_up, y_int, Ly, grid=97):
 # predict(): critical.json + systems -> JSON-ready dict
 # ---------------------------------------------------------------------------
 
-def _num(x):
-    """float(x) or NaN for anything that is not a finite-able number."""
-    try:
-        if isinstance(x, bool):
-            return float("nan")
-        v = float(x)
-    except (TypeError, ValueError):
-        return float("nan")
-    return v
-
-
-def _stat(nominal, samples, min_valid=10):
-    """{'mean': nominal, 'err': half width of the central 68 % of the valid samples}.
-
-    The percentile width is used instead of the standard deviation because
-    ell runs away to infinity as mu_eff approaches the upper end of its window,
-    which gives long tails; for Gaussian samples both are the same.
-    """
-    nominal = _num(nominal)
-    s = np.asarray(samples, dtype=float).ravel()
-    s = s[np.isfinite(s)]
-    err = float("nan")
-    if s.size >= min_valid:
-        p16, p84 = np.percentile(s, [15.865, 84.135])
-        err = float(0.5 * (p84 - p16))
-    return {"mean": nominal if math.isfinite(nominal) else None,
-            "err": err if math.isfinite(err) else None}
-
-
 def _null_stat():
     return {"mean": None, "err": None}
-
-
-def _find_material(materials, friction):
-    """The critical.json entry whose friction equals `friction` (numerically)."""
-    f = _num(friction)
-    if not math.isfinite(f) or not isinstance(materials, dict):
-        return None
-    for key, entry in materials.items():
-        cand = _num(entry.get("friction")) if isinstance(entry, dict) else float("nan")
-        if not math.isfinite(cand):
-            cand = _num(key)
-        if math.isfinite(cand) and abs(cand - f) <= 1e-9 * max(1.0, abs(f)):
-            return entry if isinstance(entry, dict) else None
-    return None
 
 
 def _ratio_stat(a, b):
@@ -589,18 +525,18 @@ def _parse_system(name, spec, materials):
     if not isinstance(spec, dict):
         sysd["problems"].append("system entry is not a dict")
         spec = {}
-    f_lo, f_up = _num(spec.get("friction_lower")), _num(spec.get("friction_upper"))
-    frac = _num(spec.get("interface"))
-    Ly = _num(spec.get("Ly"))
+    f_lo, f_up = as_number(spec.get("friction_lower")), as_number(spec.get("friction_upper"))
+    frac = as_number(spec.get("interface"))
+    Ly = as_number(spec.get("Ly"))
     prof = spec.get("profile") if isinstance(spec.get("profile"), dict) else {}
-    y = np.asarray([_num(v) for v in (prof.get("y") or [])], dtype=float)
-    r = np.asarray([_num(v) for v in (prof.get("shear_rate_ratio") or [])], dtype=float)
+    y = np.asarray([as_number(v) for v in (prof.get("y") or [])], dtype=float)
+    r = np.asarray([as_number(v) for v in (prof.get("shear_rate_ratio") or [])], dtype=float)
     if y.size != r.size:
         sysd["notes"].append("profile y and shear_rate_ratio differ in length: profile ignored")
         y, r = np.array([]), np.array([])
     if not (math.isfinite(Ly) and Ly > 0):
         if y.size >= 2 and np.all(np.isfinite(y)):
-            width = _layer_width(y, 1.0)
+            width = layer_width(y, 1.0)
             Ly = float(np.max(y) + width / 2)
             sysd["notes"].append(f"Ly missing: taken as {Ly:.4g} from the profile's layers")
         else:
@@ -609,7 +545,7 @@ def _parse_system(name, spec, materials):
         sysd["problems"].append(f"interface fraction {spec.get('interface')!r} not in (0, 1)")
     mats = {}
     for side, f in (("lo", f_lo), ("up", f_up)):
-        entry = _find_material(materials, f)
+        entry = find_material(materials, f)
         m, e = mean_and_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
         if not math.isfinite(f):
             sysd["problems"].append(f"friction_{'lower' if side == 'lo' else 'upper'} missing")
@@ -687,7 +623,7 @@ def _prediction_entry(s, ell_nom, ell_samples, samples):
         return entry
     mc = _model_outputs(samples["mu_lo"], samples["mu_up"], s["y_int"], s["Ly"], ell_samples)
     for k in ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up"):
-        entry[k] = _stat(sol["tau"] if k == "mu_eff" else sol[k], mc[k])
+        entry[k] = mc_stat(sol["tau"] if k == "mu_eff" else sol[k], mc[k])
     # normalised amplitudes: only the nominal value (their errors follow the ratio's)
     entry["A_lo"] = {"mean": sol["A_lo"], "err": None}
     entry["A_up"] = {"mean": sol["A_up"], "err": None}
@@ -703,8 +639,8 @@ def _prediction_entry(s, ell_nom, ell_samples, samples):
 
 
 def _calibration_entry(ell_nom, ell_samples, used, notes, extra=None):
-    entry = {"ell": _stat(ell_nom, ell_samples),
-             "ell_over_d": _stat(ell_nom / DIAMETER, np.asarray(ell_samples) / DIAMETER),
+    entry = {"ell": mc_stat(ell_nom, ell_samples),
+             "ell_over_d": mc_stat(ell_nom / DIAMETER, np.asarray(ell_samples) / DIAMETER),
              "systems_used": list(used),
              "valid_fraction": float(np.mean(np.isfinite(ell_samples))) if np.size(ell_samples) else 0.0,
              "notes": "; ".join(notes)}
@@ -837,7 +773,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
             if s["y"].size:
                 W_lo, W_up = strain_weights(s["y"], s["r"], s["y_int"], s["Ly"])
                 if W_lo + W_up > 0:
-                    entry["lever_rule_mu_eff"] = _stat(lever_rule(s["mu_lo"][0], s["mu_up"][0], W_lo, W_up),
+                    entry["lever_rule_mu_eff"] = mc_stat(lever_rule(s["mu_lo"][0], s["mu_up"][0], W_lo, W_up),
                                                        lever_rule(smp["mu_lo"], smp["mu_up"], W_lo, W_up))
                     entry["strain_fraction_lower"] = W_lo / (W_lo + W_up)
                 else:
@@ -857,7 +793,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
             if not math.isfinite(m):
                 pf["notes"] = "no measured mu_eff"
             elif (m - mu_lo) * (mu_up - m) > 0:
-                pf["k_ratio_model"] = _stat(math.sqrt((m - mu_lo) / (mu_up - m)), kr)
+                pf["k_ratio_model"] = mc_stat(math.sqrt((m - mu_lo) / (mu_up - m)), kr)
             else:
                 pf["notes"] = "mu_eff not between the two mu_crit: no real k ratio"
             pf["k_ratio_measured"] = _ratio_stat(s["k_lo"], s["k_up"])

@@ -19,7 +19,8 @@ import pathlib
 import shutil
 import tomllib
 
-from . import cache, ordering, runsets
+from ..run import cache, runsets
+from . import ordering
 from .extrapolate import FitError, fit_line, select_small_x
 
 MEASURED_WITH_ERRORS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")

@@ -18,8 +18,8 @@ import signal
 import subprocess
 import time
 
-from . import attempt
-from .executor import ENDED, QUEUED, RUNNING, Executor, TaskStatus
+from ..run import attempt
+from ..run.executor import ENDED, QUEUED, RUNNING, Executor, TaskStatus
 
 INTERRUPT_GRACE_SECONDS = 120.0  # time given to a simulator to write its checkpoint
 

@@ -9,10 +9,11 @@ import os
 import pathlib
 import sys
 
-from . import attempt, cache, cost, slurm_queue
-from .executor import ENDED
-from .profile import SET_NAMES
-from .runner import make_job
+from ..run import attempt, cache, cost
+from . import slurm_queue
+from ..run.executor import ENDED
+from ..run.profile import SET_NAMES
+from ..run.runner import make_job
 from .slurm_executor import SlurmExecutor, SlurmOptions, requests_by_array
 from .slurm_state import FILE_NAME as SLURM_STATE_FILE
 

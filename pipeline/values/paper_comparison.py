@@ -15,9 +15,9 @@ import math
 import tomllib
 from pathlib import Path
 
-from .measured import from_record, measured
+from ..analysis.measured import from_record, measured
 
-PAPER_NUMBERS = Path(__file__).resolve().parents[1] / "paper" / "paper_numbers.toml"
+PAPER_NUMBERS = Path(__file__).resolve().parents[2] / "paper" / "paper_numbers.toml"
 CONSISTENT_Z = 2.0     # |Δ|/σ up to this counts as consistent
 UNIT_SCALE = {None: 1.0, "percent": 100.0}
 

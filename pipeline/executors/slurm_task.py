@@ -1,4 +1,4 @@
-"""What one Slurm array task does: ``python3 -m pipeline.slurm_task TASKS.json``.
+"""What one Slurm array task does: ``python3 -m pipeline.executors.slurm_task TASKS.json``.
 
 It picks its run by SLURM_ARRAY_TASK_ID, decides fresh or --resume *now*
 (attempt.prepare: a requeued task continues from its checkpoint), and runs
@@ -18,7 +18,7 @@ import signal
 import subprocess
 import sys
 
-from . import attempt, cache
+from ..run import attempt, cache
 
 # A run that keeps stopping at its time limit is requeued at most this often
 # (each slice is a full time request, so this is a bound, not a budget).
@@ -36,7 +36,7 @@ def _own_state(job_id):
 
 def main(argv):
     if len(argv) != 1 or "SLURM_ARRAY_TASK_ID" not in os.environ:
-        print("usage: python3 -m pipeline.slurm_task TASKS.json (inside a Slurm array task)",
+        print("usage: python3 -m pipeline.executors.slurm_task TASKS.json (inside a Slurm array task)",
               file=sys.stderr)
         return 2
     spec = json.loads(pathlib.Path(argv[0]).read_text())

@@ -10,7 +10,7 @@ Working variable: the local inertia number ``I(y) = gamma_dot(y) d sqrt(rho/p)``
 With ``tau`` and ``p = sigma_yy`` uniform (momentum balance) the fluidity
 ``g = gamma_dot/tau`` is proportional to ``I``, so the shape of ``I(y)`` is the
 shear-rate profile.  Two closures are implemented (derivation and the reason
-for the default in ``pipeline/NONLOCAL_MODEL.md`` section 11):
+for the default in ``pipeline/models/NONLOCAL_MODEL.md`` section 11):
 
 * ``"unified"`` (default)   ``(A d)^2 I'' = (mu_i(I) - tau) I``
 * ``"kamrin_koval"``        ``(A d)^2 I'' = |tau - mu_crit,i| (I - I_loc,i(tau))``,
@@ -41,14 +41,14 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy import linalg, optimize
 
-from . import nonlocal_model
-from .measured import jsonable, mean_and_err
-from .profile_fits import FitError, fit_system
+from ..analysis.measured import jsonable, mean_and_err
+from ..analysis.profile_fits import FitError, fit_system
+from ..run.profile import PROFILE_DIR
+from . import cell, nonlocal_model
 
 DIAMETER = nonlocal_model.DIAMETER      # monodisperse grains of radius 1: I uses d = 2
 # finite-volume cells over Ly: a multiple of the 30 (quick) and 40 (paper)
@@ -68,7 +68,7 @@ CONTINUATION_STEPS = 12                 # geometric ramp of I_glob when Newton f
 LIMIT_INERTIA_FACTOR = 1e-6             # "I_glob -> 0": this fraction of the profile's I_glob
 CLOSURES = ("unified", "kamrin_koval")
 # where the paper's I_glob is written down: the paper profile's systems set
-PAPER_PROFILE = Path(__file__).with_name("profiles") / "paper.toml"
+PAPER_PROFILE = PROFILE_DIR / "paper.toml"
 QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
 
 
@@ -190,7 +190,7 @@ def local_rheology(mu_crit, points=None, slope=None):
 
 def cell_grid(y_int, Ly, n_cells=N_CELLS):
     """Cell centres and a lower-material mask (a cut cell goes by its centre)."""
-    nonlocal_model._check_geometry(y_int, Ly)
+    cell.check_geometry(y_int, Ly)
     h = Ly / n_cells
     centres = (np.arange(n_cells) + 0.5) * h
     return h, centres, centres < y_int
@@ -376,7 +376,7 @@ def layer_average(sol, y_layers, width=None):
     y_layers = np.asarray(y_layers, dtype=float)
     Ly, h, u = sol["Ly"], sol["h"], sol["shear_rate_ratio"]
     if width is None:
-        width = nonlocal_model._layer_width(y_layers, Ly)
+        width = cell.layer_width(y_layers, Ly)
     edges = np.arange(u.size + 1) * h
     cum = np.concatenate([[0.0], np.cumsum(u) * h])
 
@@ -470,16 +470,16 @@ def paper_inertia(path=PAPER_PROFILE):
 
 
 def _stat(nominal, samples, min_valid=10):
-    return nonlocal_model._stat(nominal, samples, min_valid)
+    return cell.mc_stat(nominal, samples, min_valid)
 
 
 def _series_points(runs, friction):
     """(I, mu, err) of the critical series of one friction from critical_runs rows."""
     out = []
     for r in runs or []:
-        if abs(nonlocal_model._num(r.get("friction")) - friction) <= 1e-9 * max(1.0, friction):
-            out.append((nonlocal_model._num(r.get("inertia")), nonlocal_model._num(r.get("mu_eff")),
-                        nonlocal_model._num(r.get("mu_eff_err"))))
+        if abs(cell.as_number(r.get("friction")) - friction) <= 1e-9 * max(1.0, friction):
+            out.append((cell.as_number(r.get("inertia")), cell.as_number(r.get("mu_eff")),
+                        cell.as_number(r.get("mu_eff_err"))))
     return out
 
 
@@ -488,7 +488,7 @@ def _material_inputs(critical, runs, frictions):
     materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
     out, notes = {}, []
     for f in frictions:
-        entry = nonlocal_model._find_material(materials, f)
+        entry = cell.find_material(materials, f)
         if entry is None:
             notes.append(f"no critical.json material with friction {f:g}")
             continue
@@ -497,7 +497,7 @@ def _material_inputs(critical, runs, frictions):
         if not math.isfinite(mu_c):
             notes.append(f"mu_crit of friction {f:g} missing")
             continue
-        fit_I = [nonlocal_model._num(v) for v in (entry.get("fit_inertia") or [])]
+        fit_I = [cell.as_number(v) for v in (entry.get("fit_inertia") or [])]
         out[f] = {"mu_crit": (mu_c, mu_c_err if math.isfinite(mu_c_err) else 0.0),
                   "slope": slope, "points": _series_points(runs, f), "fit_inertia": fit_I}
     return out, notes
@@ -541,7 +541,7 @@ def _parse(name, spec):
     s = {"name": name, "problems": []}
     if not isinstance(spec, dict):
         return {**s, "problems": ["system entry is not a dict"]}
-    num = nonlocal_model._num
+    num = cell.as_number
     s["f_lo"], s["f_up"] = num(spec.get("friction_lower")), num(spec.get("friction_upper"))
     frac, Ly, I = num(spec.get("interface")), num(spec.get("Ly")), num(spec.get("inertia"))
     if not (math.isfinite(frac) and 0 < frac < 1):
@@ -602,9 +602,9 @@ def lever_rule(s, rheo):
     if not ok.any() or rheo.get(s["f_lo"]) is None or rheo.get(s["f_up"]) is None:
         return float("nan")
     y, r = y[ok], r[ok]
-    width = nonlocal_model._layer_width(s["y"], s["Ly"])
+    width = cell.layer_width(s["y"], s["Ly"])
     a, b = y - width / 2, y + width / 2
-    ov = nonlocal_model._overlap
+    ov = cell.overlap
     in_lo = np.clip((ov(a, b, 0.0, s["y_int"]) + ov(a, b, s["Ly"], s["Ly"] + s["y_int"])
                      + ov(a, b, -s["Ly"], -s["Ly"] + s["y_int"])) / width, 0.0, 1.0)
     I = s["inertia"] * r

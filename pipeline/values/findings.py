@@ -2,15 +2,15 @@
 
 Every function returns a plain dict of numbers, measured numbers
 (``uncertainties``; records in values.json) and flags.  The field meanings
-are documented in ``pipeline/values.schema.json``.
+are documented in ``pipeline/values/values.schema.json``.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .measured import finite, from_record, mean_of, measured
-from .profile_fits import SystemFit
-from .tables import Table, Tables, material
+from ..analysis.measured import finite, from_record, mean_of, measured
+from ..analysis.profile_fits import SystemFit
+from ..analysis.tables import Table, Tables, material
 
 # frictions at which μ_eff − μ_crit of the friction sweep is measured
 EXCESS_FRICTIONS = (0.1, 0.2, 0.5)

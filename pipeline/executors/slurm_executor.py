@@ -2,7 +2,7 @@
 
 One array per distinct (time, memory) request, so short runs do not queue
 with the time limit of the longest.  Each array task runs
-``python3 -m pipeline.slurm_task TASKS.json`` (slurm_task.py), which starts
+``python3 -m pipeline.executors.slurm_task TASKS.json`` (slurm_task.py), which starts
 exactly the simulator command of the local executor (attempt.command) as a
 job step, with --resume when a checkpoint exists.  Every array asks for
 ``--signal=TERM@120`` (the simulator checkpoints 120 s before the time limit)
@@ -22,11 +22,12 @@ import shlex
 import sys
 import time
 
-from . import cost, slurm_queue
-from .executor import ENDED, Executor, TaskStatus
+from ..run import cost
+from . import slurm_queue
+from ..run.executor import ENDED, Executor, TaskStatus
 from .slurm_state import SlurmState
 
-REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 WARNING_SIGNAL = "TERM@120"
 
 
@@ -127,7 +128,7 @@ class SlurmExecutor(Executor):
             "# Written by `python3 -m pipeline run --executor slurm`: one array task\n"
             "# runs the simulator for the run of its index in the task list.\n"
             f"cd {shlex.quote(str(REPO_ROOT))} || exit 1\n"
-            f"exec {shlex.quote(self.python)} -m pipeline.slurm_task "
+            f"exec {shlex.quote(self.python)} -m pipeline.executors.slurm_task "
             f"{shlex.quote(str(tasks_file))}\n")
         command = ["sbatch", "--parsable", f"--job-name={name}", f"--array=0-{len(jobs) - 1}",
                    f"--time={wall}", f"--mem={mem}", f"--cpus-per-task={self.options.threads}",

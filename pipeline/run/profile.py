@@ -9,7 +9,7 @@ import tomllib
 
 from . import simconfig
 
-PROFILE_DIR = pathlib.Path(__file__).resolve().parent / "profiles"
+PROFILE_DIR = pathlib.Path(__file__).resolve().parents[1] / "profiles"
 SET_NAMES = ("inertia", "friction", "systems", "critical")
 
 

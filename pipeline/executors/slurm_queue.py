@@ -9,7 +9,7 @@ cannot cut an sbatch in half.
 """
 import subprocess
 
-from .executor import ENDED, QUEUED, RUNNING
+from ..run.executor import ENDED, QUEUED, RUNNING
 
 _QUEUED_STATES = {"PENDING", "REQUEUED", "REQUEUE_FED", "REQUEUE_HOLD", "RESV_DEL_HOLD",
                   "SPECIAL_EXIT"}

@@ -1,0 +1,3 @@
+"""The two models of the two-material cell (linear nonlocal, fluidity with
+the measured μ(I)) and what they share (``cell``).  Built on
+``pipeline.analysis``; see ``NONLOCAL_MODEL.md``."""
