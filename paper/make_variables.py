@@ -5,7 +5,9 @@
         --build paper/build
 
 reads values.json (written and schema-checked by ``python3 -m pipeline
-values``) by plain key paths and writes into the build folder
+values``), checks it against pipeline/values/values.schema.json again (a
+violation: one line naming the key, exit status 2), and reads it by plain key
+paths into the build folder
 
     variables.tex         \\newcommand per number the text uses (\\MuEffA, ...)
     profiles_table.tex    every parameter of every run profile (TOML, read
@@ -33,8 +35,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from jsonschema import ValidationError
+
 from figures import FIGURES
 from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
+from pipeline.values import schema as values_schema
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
@@ -447,6 +452,7 @@ def generate(args: argparse.Namespace) -> int:
     build.mkdir(parents=True, exist_ok=True)
     try:
         values = json.loads(args.values.read_text())
+        values_schema.validate(values)
         if values["profile"] != args.profile:
             raise ValueError(f"{args.values} was made from profile {values['profile']!r}, "
                              f"not {args.profile!r}")
@@ -463,6 +469,11 @@ def generate(args: argparse.Namespace) -> int:
             "provenance.tex": provenance(args.profile, values),
             "figures_list.tex": collect_figures(args.figures, build),
         }
+    except ValidationError as exc:
+        print(f"make_variables: error: {args.values} does not follow "
+              f"pipeline/values/values.schema.json at {values_schema.violation(exc)}",
+              file=sys.stderr)
+        return 2
     except (OSError, ValueError, KeyError) as exc:
         print(f"make_variables: error: {exc}", file=sys.stderr)
         return 2

@@ -173,7 +173,10 @@ def math_or_text(s: str) -> str:
 
 def measured_tex(rec: dict) -> str:
     """A {"mean", "err"} record as LaTeX: "m \\pm e", the mean alone (three
-    digits) when the error is unknown, n/a when the mean is."""
+    digits) when the error is unknown, n/a when the mean is, or the record is
+    {"absent": reason}."""
+    if "absent" in rec:
+        return NA
     mean, err = rec["mean"], rec["err"]
     if mean is None:
         return NA

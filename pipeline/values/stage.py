@@ -15,17 +15,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import jsonschema
 import numpy as np
 
 from ..analysis import ordering
 from ..models import fluidity_model, nonlocal_model
 from . import findings, model_comparison, paper_comparison
+from . import schema as values_schema
 from ..analysis.measured import jsonable
 from ..analysis.profile_fits import fit_system
 from ..analysis.tables import SYSTEMS, Tables, load_tables
 
-SCHEMA_FILE = Path(__file__).with_name("values.schema.json")
+SCHEMA_FILE = values_schema.SCHEMA_FILE
 DEFAULT_SKIP_LAYERS = 1
 RUN_TABLES = ("inertia", "friction", "critical_runs", "systems")
 
@@ -142,16 +142,32 @@ def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,
     values = jsonable(values)
     numbers = paper_numbers if paper_numbers is not None else paper_comparison.load_paper_numbers()
     values["paper_comparison"] = jsonable(paper_comparison.comparison(values, numbers))
-    return values
+    return name_absent(values)
+
+
+ABSENT = "not computed: a value it depends on is absent or the step that makes it gave none"
+
+
+def name_absent(node, reason=ABSENT):
+    """Every measured record without a mean, ``{"mean": null, "err": ...}``, as
+    ``{"absent": reason}``: the reason is the nearest enclosing non-empty
+    ``notes``, else ``ABSENT`` (the schema allows no null mean)."""
+    if isinstance(node, list):
+        return [name_absent(v, reason) for v in node]
+    if not isinstance(node, dict):
+        return node
+    if set(node) == {"mean", "err"} and node["mean"] is None:
+        return {"absent": reason}
+    notes = node.get("notes")
+    here = notes if isinstance(notes, str) and notes.strip() else reason
+    return {k: name_absent(v, here) for k, v in node.items()}
 
 
 def schema() -> dict:
     return json.loads(SCHEMA_FILE.read_text())
 
 
-def validate(values: dict) -> None:
-    """jsonschema.ValidationError if values does not follow the schema."""
-    jsonschema.validate(values, schema(), cls=jsonschema.Draft202012Validator)
+validate = values_schema.validate   # jsonschema.ValidationError if values breaks the schema
 
 
 def values_path(results, profile) -> Path:

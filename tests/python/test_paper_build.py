@@ -240,7 +240,10 @@ def test_build_fails_when_a_value_is_missing(tmp_path, synthetic_inputs):
     path.write_text(json.dumps(broken))
     proc = build(tmp_path, path, figs)
     assert proc.returncode == 2
-    assert "model/calibrations/all/ell_over_d" in proc.stderr
+    # the schema check before typesetting names the object and the key, in one line
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "$.model.calibrations.all" in lines[0] and "'ell_over_d'" in lines[0]
 
 
 @needs_latex
