@@ -40,6 +40,7 @@ from jsonschema import ValidationError
 from figures import FIGURES
 from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 from pipeline.values import schema as values_schema
+from pipeline.values.paper_comparison import PAPER_FIELDS, load_paper_numbers
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
@@ -445,6 +446,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def check_paper_numbers(rows: dict) -> None:
+    """ValueError unless the comparison rows were made from the paper's numbers
+    as pipeline/values/paper_numbers.toml states them now (same tables, order,
+    label, place and entries)."""
+    numbers = load_paper_numbers()
+    stale = list(rows) != list(numbers) or any(
+        (row["label"], row["where"], row["paper"])
+        != (numbers[key]["label"], numbers[key]["where"],
+            {k: numbers[key][k] for k in PAPER_FIELDS if k in numbers[key]})
+        for key, row in rows.items())
+    if stale:
+        raise ValueError("values.json compares with other paper numbers than "
+                         "pipeline/values/paper_numbers.toml: rerun `python3 -m pipeline values`")
+
+
 def generate(args: argparse.Namespace) -> int:
     """Write every generated input; 2 if values.json is unreadable, of
     another profile, or lacks a key the write-up needs, or a figure is missing."""
@@ -457,6 +473,7 @@ def generate(args: argparse.Namespace) -> int:
             raise ValueError(f"{args.values} was made from profile {values['profile']!r}, "
                              f"not {args.profile!r}")
         rows = at(values, "paper_comparison", "rows")
+        check_paper_numbers(rows)
         cells = {key: comparison_cells(row) for key, row in rows.items()}
         files = {
             "variables.tex": variables_tex(values, cells),

@@ -1,4 +1,5 @@
-"""Our numbers beside the ones the paper states (paper/paper_numbers.toml).
+"""Our numbers beside the ones the paper states (paper_numbers.toml, beside this
+module; the write-up gets them through values.json and checks them against it).
 
 ``OURS`` names, for every entry of paper_numbers.toml, the key path of our
 value in values.json (same table names); an entry without a path, or a path
@@ -17,7 +18,9 @@ from pathlib import Path
 
 from ..analysis.measured import from_record, measured
 
-PAPER_NUMBERS = Path(__file__).resolve().parents[2] / "paper" / "paper_numbers.toml"
+PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.toml")
+# the keys of a paper_numbers.toml table that a comparison row copies
+PAPER_FIELDS = ("value", "err", "approx", "text", "expect")
 CONSISTENT_Z = 2.0     # |Δ|/σ up to this counts as consistent
 UNIT_SCALE = {None: 1.0, "percent": 100.0}
 
@@ -83,8 +86,7 @@ def paper_sigma(entry: dict) -> float:
 def compare_one(entry: dict, ours) -> dict:
     """The comparison row of one paper number."""
     row = {"label": entry["label"], "where": entry["where"], "unit": entry.get("unit"),
-           "paper": {k: entry[k] for k in ("value", "err", "approx", "text", "expect")
-                     if k in entry}}
+           "paper": {k: entry[k] for k in PAPER_FIELDS if k in entry}}
     if isinstance(ours, str):
         row.update(kind="qualitative", ours_text=ours)
         return row
