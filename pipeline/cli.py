@@ -23,6 +23,7 @@ from .executors.slurm_queue import SlurmError
 from .analysis import stage as analysis_stage
 from .analysis.profile_fits import FitError
 from .analysis.tables import TableError
+from .values import schema as values_schema
 from .values import stage as values_stage
 from .values.paper_comparison import ComparisonError
 
@@ -122,7 +123,11 @@ def command_values(args):
     except TableError as error:
         _error(str(error))
         return EXIT_BAD_INPUT
-    except (FitError, ComparisonError, ValidationError) as error:
+    except ValidationError as error:
+        _error(f"values: ValidationError: values.json would break the schema at "
+               f"{values_schema.violation(error)}")
+        return EXIT_FAILED
+    except (FitError, ComparisonError) as error:
         _error(f"values: {type(error).__name__}: {error}")
         return EXIT_FAILED
     print(f"values written to {path}")

@@ -78,6 +78,33 @@ def jsonable(obj):
     return obj
 
 
+def combined_err(*errs) -> float:
+    """sqrt of the sum of the squared errors, an unknown one counting as zero."""
+    return math.sqrt(sum(e ** 2 for e in errs if finite(e)))
+
+
+def pull(value, reference, *errs):
+    """(value − reference)/combined_err(errs): how many σ apart two numbers are
+    (a prediction and a measurement, ours and the paper's); None when either
+    number is unknown or no error is known."""
+    if not (finite(value) and finite(reference)):
+        return None
+    sigma = combined_err(*errs)
+    return (value - reference) / sigma if sigma > 0 else None
+
+
+def chi2(predicted, measured, err) -> tuple[float, int]:
+    """(Σ ((predicted − measured)/err)², number of terms) over the entries where
+    all three are finite and err > 0; (NaN, 0) when the lengths differ."""
+    p = np.asarray([v if finite(v) else np.nan for v in predicted], dtype=float)
+    m = np.asarray([v if finite(v) else np.nan for v in measured], dtype=float)
+    e = np.asarray([v if finite(v) else np.nan for v in err], dtype=float)
+    if not (p.size == m.size == e.size):
+        return NAN, 0
+    ok = np.isfinite(p) & np.isfinite(m) & np.isfinite(e) & (e > 0)
+    return float(np.sum(((p[ok] - m[ok]) / e[ok]) ** 2)), int(ok.sum())
+
+
 def mean_and_err(rec) -> tuple[float, float]:
     """(mean, err) of a record as floats, NaN for whatever is unknown."""
     value = from_record(rec)

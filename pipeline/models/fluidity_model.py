@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from ..analysis.measured import jsonable, mean_and_err
+from ..analysis.measured import chi2, jsonable, mean_and_err
 from ..analysis.profile_fits import FitError, fit_system
 from ..run.profile import PROFILE_DIR
 from . import cell, nonlocal_model
@@ -586,8 +586,7 @@ def profile_chi2(s, layers):
     """sum over layers ((predicted - measured)/err)^2 and the number of layers (marginal errors)."""
     if not s["y"].size:
         return float("nan"), 0
-    ok = np.isfinite(s["r"]) & np.isfinite(layers) & np.isfinite(s["r_err"]) & (s["r_err"] > 0)
-    return float(np.sum(((layers[ok] - s["r"][ok]) / s["r_err"][ok]) ** 2)), int(ok.sum())
+    return chi2(layers, s["r"], s["r_err"])
 
 
 def lever_rule(s, rheo):

@@ -16,11 +16,8 @@ relative measure between the models rather than a calibrated test).
 """
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
-from ..analysis.measured import finite, jsonable
+from ..analysis.measured import chi2, finite, jsonable
+from ..analysis.measured import pull as pull_of
 
 QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
 # (model key in the output, values.json key, prediction block)
@@ -33,27 +30,18 @@ PREDICTED_SYSTEMS = ("B", "C")
 
 
 def pull(prediction: dict, measurement: dict):
-    """(prediction − measurement)/combined σ, or None."""
-    p, m = (prediction or {}).get("mean"), (measurement or {}).get("mean")
-    if not (finite(p) and finite(m)):
-        return None
-    ep = (prediction or {}).get("err")
-    em = (measurement or {}).get("err")
-    var = (ep ** 2 if finite(ep) else 0.0) + (em ** 2 if finite(em) else 0.0)
-    return (p - m) / math.sqrt(var) if var > 0 else None
+    """(prediction − measurement)/combined σ of two records, or None (measured.pull)."""
+    prediction, measurement = prediction or {}, measurement or {}
+    return pull_of(prediction.get("mean"), measurement.get("mean"),
+                   prediction.get("err"), measurement.get("err"))
 
 
 def layer_chi2(predicted, measured, err):
-    """(χ², number of layers) of a layer profile against the measured one."""
+    """(χ², number of layers) of a layer profile against the measured one (measured.chi2)."""
     if predicted is None:
         return None, 0
-    p = np.asarray([v if finite(v) else np.nan for v in predicted], dtype=float)
-    m = np.asarray(measured, dtype=float)
-    e = np.asarray(err, dtype=float)
-    if not (p.size == m.size == e.size):
-        return None, 0
-    ok = np.isfinite(p) & np.isfinite(m) & np.isfinite(e) & (e > 0)
-    return float(np.sum(((p[ok] - m[ok]) / e[ok]) ** 2)), int(ok.sum())
+    value, n = chi2(predicted, measured, err)
+    return (value, n) if n or finite(value) else (None, 0)
 
 
 def comparison(values: dict, measured_profiles: dict) -> dict:

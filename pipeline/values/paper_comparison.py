@@ -16,7 +16,7 @@ import math
 import tomllib
 from pathlib import Path
 
-from ..analysis.measured import from_record, measured
+from ..analysis.measured import combined_err, from_record, measured, pull
 
 PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.toml")
 # the keys of a paper_numbers.toml table that a comparison row copies
@@ -101,10 +101,11 @@ def compare_one(entry: dict, ours) -> dict:
     if "value" not in entry:
         row.update(kind="qualitative")
         return row
-    delta = q - entry["value"]
-    sigma = math.hypot(q.std_dev if math.isfinite(q.std_dev) else 0.0, paper_sigma(entry))
-    z = abs(delta.nominal_value) / sigma if sigma > 0 else math.nan
-    row.update(kind="number", delta=measured(delta.nominal_value, sigma), z=z,
+    # z = |pull| of ours against the paper's number, σ = ours' error ⊕ the paper's
+    z = pull(q.nominal_value, entry["value"], q.std_dev, paper_sigma(entry))
+    z = abs(z) if z is not None else math.nan
+    delta = measured(q.nominal_value - entry["value"], combined_err(q.std_dev, paper_sigma(entry)))
+    row.update(kind="number", delta=delta, z=z,
                consistent=bool(z <= CONSISTENT_Z) if math.isfinite(z) else None)
     return row
 

@@ -1,12 +1,18 @@
 """`python3 -m figures` draws fig01–fig13 from the tables and values.json
-(synthetic and smoke), and stops with one line when an input is missing."""
+(synthetic and smoke), and stops with one line when an input is missing; what
+the figures draw: the plotted points are the rows of the tables, the guide
+lines the numbers of values.json (in-process, synthetic tables)."""
 import csv
+import importlib
 import json
 
+import numpy as np
 import pytest
 
 from conftest import run_module
 from figures import FIGURES
+from figures.common import Context
+from pipeline.analysis.tables import load_tables
 from synthetic_tables import write_synthetic_results
 
 EXPECTED_FILES = [f"{name}.{ext}" for name in FIGURES for ext in ("pdf", "png")]
@@ -95,3 +101,62 @@ def test_smoke_profile(smoke_results, tmp_path):
     result = run_figures(smoke_results, "smoke", tmp_path / "smoke-figures")
     assert result.returncode == 0, result.stderr
     check_outputs(tmp_path / "smoke-figures")
+
+
+# ------------------------------------------------------------ what is drawn
+def drawn(monkeypatch, root, values, name):
+    """The matplotlib figure `figures.<name>.plot` makes (captured instead of saved)."""
+    module = importlib.import_module(f"figures.{name}")
+    captured = []
+    monkeypatch.setattr(module, "save", lambda fig, out, nm: captured.append(fig) or [])
+    module.plot(Context(tables=load_tables(root, "synthetic"), values=values), None)
+    assert len(captured) == 1
+    return captured[0]
+
+
+def marker_points(ax):
+    """[(label, (x, y))] of the errorbar series of an axes."""
+    return [(str(c.get_label()), (np.asarray(c.lines[0].get_xdata(), float),
+                                  np.asarray(c.lines[0].get_ydata(), float)))
+            for c in ax.containers]
+
+
+@pytest.mark.parametrize("name, column, crit", [
+    ("fig02_solid_fraction_vs_inertia", "phi", "phi_crit"),
+    ("fig03_effective_friction_vs_inertia", "mu_eff", "mu_crit")])
+def test_inertia_figures_plot_every_run_and_the_limit(synthetic_stage, monkeypatch,
+                                                      name, column, crit):
+    root, values, _ = synthetic_stage
+    fig = drawn(monkeypatch, root, values, name)
+    ax = fig.axes[0]
+    table = load_tables(root, "synthetic").inertia
+    kinds = np.char.strip(table["kind"].astype(str))
+    points = dict(marker_points(ax))
+    for label, kind in (("shear-rate series", kinds == "series"),
+                        (r"random $\rho$, $p$, $\Delta t$", kinds != "series")):
+        x, y = points[label]
+        assert sorted(x) == pytest.approx(sorted(table.get("inertia")[kind]))
+        assert sorted(y) == pytest.approx(sorted(table.get(column)[kind]))
+    limit = values["inertia_sweep"][crit]["mean"]
+    flat = [line for line in ax.get_lines()
+            if len(set(line.get_ydata())) == 1 and line.get_ydata()[0] == pytest.approx(limit)]
+    assert len(flat) == 1, f"no horizontal line at {crit} = {limit}"
+
+
+def test_friction_figure_plots_every_run_and_the_limits(synthetic_stage, monkeypatch):
+    root, values, _ = synthetic_stage
+    fig = drawn(monkeypatch, root, values, "fig06_effective_friction_vs_friction")
+    friction = load_tables(root, "synthetic").friction
+    dispersity = np.char.strip(friction["dispersity"].astype(str))
+    points = marker_points(fig.axes[0])
+    for d, word in (("poly", "polydisperse"), ("mono", "monodisperse")):
+        (x, y), = [xy for label, xy in points if label.startswith(word)]
+        assert sorted(x) == pytest.approx(sorted(friction.get("friction")[dispersity == d]))
+        assert sorted(y) == pytest.approx(sorted(friction.get("mu_eff")[dispersity == d]))
+    limits = {(e["friction"], e["mu_crit"]["mean"])
+              for e in [*values["materials"].values(), values["inertia_sweep"]]}
+    crosses = [(float(x[0]), float(y[0])) for label, (x, y) in points
+               if not label.startswith(("polydisperse", "monodisperse"))]
+    assert len(crosses) >= len(values["materials"])
+    for cross in crosses:
+        assert any(cross == pytest.approx(limit) for limit in limits), cross

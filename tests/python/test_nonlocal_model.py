@@ -244,7 +244,11 @@ def test_predict_paper_numbers():
     out = nm.predict(critical, systems, n_samples=100)
     _assert_strict_json(out)
     pa = {k: out["systems"][k]["prediction_calib_A"]["mu_eff"]["mean"] for k in "ABC"}
-    assert pa["A"] == pytest.approx(0.275, abs=1e-9)
+    # the calibrated length, put into the independent finite-volume solver, gives
+    # back A's measured mu_eff (not a copy of the input: another method)
+    ell, Ly = out["calibrations"]["A"]["ell"]["mean"], systems["A"]["Ly"]
+    tau, _, _ = nm.discrete_two_material(0.264, 0.314, 0.5 * Ly, Ly, ell, 1600)
+    assert tau == pytest.approx(0.275, abs=1e-5)
     assert 0.264 < pa["B"] < pa["A"] < pa["C"] < 0.31          # B softer, C harder than A
     assert "no lever rule" in out["systems"]["A"]["notes"]      # no profiles given
 

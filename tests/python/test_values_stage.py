@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import run_module
+from pipeline import cli
 from pipeline.models import nonlocal_model
 from pipeline.values import stage as values_stage
 from pipeline.analysis.tables import load_tables
@@ -129,15 +130,23 @@ def test_schema_documents_every_field(synthetic_stage):
     descriptions(values_stage.schema())
 
 
-def test_a_failing_model_fails_the_stage(tmp_path, monkeypatch):
-    """A bug inside the model is an error of the stage, not 'model unavailable'."""
+def test_a_model_output_off_the_schema_fails_the_command(tmp_path, monkeypatch, capsys):
+    """A model block that breaks the schema stops `pipeline values` with one line
+    naming the cause and the key, exit status 1, and writes no values.json."""
     root = write_synthetic_results(tmp_path)
+    real = nonlocal_model.predict
 
-    def broken(*args, **kwargs):
-        raise AttributeError("bug inside predict")
-    monkeypatch.setattr(nonlocal_model, "predict", broken)
-    with pytest.raises(AttributeError, match="bug inside predict"):
-        values_stage.build_values(load_tables(root, "synthetic"))
+    def without_notes(*args, **kwargs):
+        out = real(*args, **kwargs)
+        del out["notes"]
+        return out
+    monkeypatch.setattr(nonlocal_model, "predict", without_notes)
+    status = cli.main(["values", "--profile", "synthetic", "--results", str(root)])
+    assert status == cli.EXIT_FAILED
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert "ValidationError" in lines[0] and "$.model" in lines[0] and "'notes'" in lines[0]
+    assert not (root / "synthetic" / "values.json").exists()
 
 
 def _damage_profile(root, column, value):
