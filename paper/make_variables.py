@@ -5,7 +5,9 @@
         --build paper/build
 
 reads values.json (written and schema-checked by ``python3 -m pipeline
-values``) by plain key paths and writes into the build folder
+values``), checks it against pipeline/values/values.schema.json again (a
+violation: one line naming the key, exit status 2), and reads it by plain key
+paths into the build folder
 
     variables.tex         \\newcommand per number the text uses (\\MuEffA, ...)
     profiles_table.tex    every parameter of every run profile (TOML, read
@@ -33,8 +35,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from jsonschema import ValidationError
+
 from figures import FIGURES
-from pipeline.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
+from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
+from pipeline.values import schema as values_schema
+from pipeline.values.paper_comparison import PAPER_FIELDS, load_paper_numbers
 
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
@@ -440,6 +446,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def check_paper_numbers(rows: dict) -> None:
+    """ValueError unless the comparison rows were made from the paper's numbers
+    as pipeline/values/paper_numbers.toml states them now (same tables, order,
+    label, place and entries)."""
+    numbers = load_paper_numbers()
+    stale = list(rows) != list(numbers) or any(
+        (row["label"], row["where"], row["paper"])
+        != (numbers[key]["label"], numbers[key]["where"],
+            {k: numbers[key][k] for k in PAPER_FIELDS if k in numbers[key]})
+        for key, row in rows.items())
+    if stale:
+        raise ValueError("values.json compares with other paper numbers than "
+                         "pipeline/values/paper_numbers.toml: rerun `python3 -m pipeline values`")
+
+
 def generate(args: argparse.Namespace) -> int:
     """Write every generated input; 2 if values.json is unreadable, of
     another profile, or lacks a key the write-up needs, or a figure is missing."""
@@ -447,10 +468,12 @@ def generate(args: argparse.Namespace) -> int:
     build.mkdir(parents=True, exist_ok=True)
     try:
         values = json.loads(args.values.read_text())
+        values_schema.validate(values)
         if values["profile"] != args.profile:
             raise ValueError(f"{args.values} was made from profile {values['profile']!r}, "
                              f"not {args.profile!r}")
         rows = at(values, "paper_comparison", "rows")
+        check_paper_numbers(rows)
         cells = {key: comparison_cells(row) for key, row in rows.items()}
         files = {
             "variables.tex": variables_tex(values, cells),
@@ -463,6 +486,11 @@ def generate(args: argparse.Namespace) -> int:
             "provenance.tex": provenance(args.profile, values),
             "figures_list.tex": collect_figures(args.figures, build),
         }
+    except ValidationError as exc:
+        print(f"make_variables: error: {args.values} does not follow "
+              f"pipeline/values/values.schema.json at {values_schema.violation(exc)}",
+              file=sys.stderr)
+        return 2
     except (OSError, ValueError, KeyError) as exc:
         print(f"make_variables: error: {exc}", file=sys.stderr)
         return 2

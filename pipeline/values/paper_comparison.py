@@ -1,4 +1,5 @@
-"""Our numbers beside the ones the paper states (paper/paper_numbers.toml).
+"""Our numbers beside the ones the paper states (paper_numbers.toml, beside this
+module; the write-up gets them through values.json and checks them against it).
 
 ``OURS`` names, for every entry of paper_numbers.toml, the key path of our
 value in values.json (same table names); an entry without a path, or a path
@@ -15,9 +16,11 @@ import math
 import tomllib
 from pathlib import Path
 
-from .measured import from_record, measured
+from ..analysis.measured import combined_err, from_record, measured, pull
 
-PAPER_NUMBERS = Path(__file__).resolve().parents[1] / "paper" / "paper_numbers.toml"
+PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.toml")
+# the keys of a paper_numbers.toml table that a comparison row copies
+PAPER_FIELDS = ("value", "err", "approx", "text", "expect")
 CONSISTENT_Z = 2.0     # |Δ|/σ up to this counts as consistent
 UNIT_SCALE = {None: 1.0, "percent": 100.0}
 
@@ -83,8 +86,7 @@ def paper_sigma(entry: dict) -> float:
 def compare_one(entry: dict, ours) -> dict:
     """The comparison row of one paper number."""
     row = {"label": entry["label"], "where": entry["where"], "unit": entry.get("unit"),
-           "paper": {k: entry[k] for k in ("value", "err", "approx", "text", "expect")
-                     if k in entry}}
+           "paper": {k: entry[k] for k in PAPER_FIELDS if k in entry}}
     if isinstance(ours, str):
         row.update(kind="qualitative", ours_text=ours)
         return row
@@ -99,10 +101,11 @@ def compare_one(entry: dict, ours) -> dict:
     if "value" not in entry:
         row.update(kind="qualitative")
         return row
-    delta = q - entry["value"]
-    sigma = math.hypot(q.std_dev if math.isfinite(q.std_dev) else 0.0, paper_sigma(entry))
-    z = abs(delta.nominal_value) / sigma if sigma > 0 else math.nan
-    row.update(kind="number", delta=measured(delta.nominal_value, sigma), z=z,
+    # z = |pull| of ours against the paper's number, σ = ours' error ⊕ the paper's
+    z = pull(q.nominal_value, entry["value"], q.std_dev, paper_sigma(entry))
+    z = abs(z) if z is not None else math.nan
+    delta = measured(q.nominal_value - entry["value"], combined_err(q.std_dev, paper_sigma(entry)))
+    row.update(kind="number", delta=delta, z=z,
                consistent=bool(z <= CONSISTENT_Z) if math.isfinite(z) else None)
     return row
 
