@@ -29,7 +29,7 @@ void write_timeseries_csv(const std::string& path, const Simulation& sim);
 // (NonFiniteOutput: nothing is written), then written, manifest.json last.
 // The manifest lists every file of the folder (frames too) with its size in
 // bytes: a folder is complete exactly when its files match that list
-// (pipeline/cache.py). The streamed frame files are not part of the check.
+// (pipeline/run/cache.py). The streamed frame files are not part of the check.
 void write_run_outputs(const std::string& dir, const Simulation& sim, const RunInfo& info);
 
 // Version strings baked in at build time.
