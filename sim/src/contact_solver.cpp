@@ -525,25 +525,22 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
             Ly_rate = bounded_box_rate(box, plan.barostat);
         }
         monitor.end_sweep(total);
+        // Checks on the final velocities, strip by strip on the team and
+        // reduced in strip order (the same numbers for any team).
+        const double dilation_rate = Ly_rate / plan.Ly;
         if (monitor.overlap_check_due()) {
-            const double dilation_rate = Ly_rate / plan.Ly;
-            const auto [first, last] = share(strips, me, team);
-            for (int strip = first; strip < last; ++strip)
-                strip_check_[strip] =
-                    verify_strip(strip, dilation_rate, plan.dt, plan.stop.penetration_tolerance);
-            barrier.arrive_and_wait();
+            measure_strips(strip_check_, me, team, barrier, [&](int strip) {
+                return verify_strip(strip, dilation_rate, plan.dt, plan.stop.penetration_tolerance);
+            });
             double worst = 0.0;
             for (int strip = 0; strip < strips; ++strip) worst = std::max(worst, strip_check_[strip]);
             monitor.overlap_checked(worst);
         }
         if (monitor.residual_check_due()) {
-            const double dilation_rate = Ly_rate / plan.Ly;
-            const auto [first, last] = share(strips, me, team);
-            for (int strip = first; strip < last; ++strip)
-                strip_residual_[strip] =
-                    strip_residual(strip, motion_.data(), dilation_rate, use_blocks_, nullptr);
-            barrier.arrive_and_wait();
-            ContactResidual total_residual;  // in strip order: the same for any team
+            measure_strips(strip_residual_, me, team, barrier, [&](int strip) {
+                return strip_residual(strip, motion_.data(), dilation_rate, use_blocks_, nullptr);
+            });
+            ContactResidual total_residual;
             for (int strip = 0; strip < strips; ++strip) total_residual.add(strip_residual_[strip]);
             monitor.residual_checked(total_residual);
             // The buffer is rewritten at the next check, after barriers that

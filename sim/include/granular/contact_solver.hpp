@@ -108,6 +108,15 @@ private:
     // and the final box velocity.
     void sweep_until_converged(const SweepPlan& plan, int me, int team, SpinBarrier& barrier,
                                SolveStats& stats, double& box);
+    // out[strip] = measure(strip) for this thread's share of the strips, then
+    // the team's barrier: afterwards every thread may read all of `out`.
+    template <class T, class Measure>
+    void measure_strips(std::vector<T>& out, int me, int team, SpinBarrier& barrier,
+                        Measure measure) const {
+        const auto [first, last] = share(schedule_.strips, me, team);
+        for (int strip = first; strip < last; ++strip) out[strip] = measure(strip);
+        barrier.arrive_and_wait();
+    }
     // This thread's strips of one parity, with their sums into `sums`.
     void sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward, bool move,
                     double beta, double Ly_rate, SweepSums* sums, int me, int team);
