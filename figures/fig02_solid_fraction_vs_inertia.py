@@ -2,8 +2,10 @@
 
 Circles joined by a line: the shear-rate series (only γ̇ varied); squares:
 runs with density, pressure and time step changed at random.  Inset:
-Φ_crit − Φ(I) on log–log axes with the slope-1 line of the small-I linear
-fit (Φ_crit and the slope from critical.json, inertia sweep).
+Φ_crit − Φ(I) on log–log axes (Φ_crit from critical.json, inertia sweep)
+with a slope-1 guide line, not a fit (values.json holds no fitted exponent).
+Runs with Φ ≥ Φ_crit are triangles on the inset's lower edge, error bars cut
+by the inset's axes end in a caret, and the legend counts both.
 
 ``plot_vs_inertia`` is shared with Fig. 3.
 """
@@ -42,10 +44,70 @@ def guide_amplitude(slope, slope_err, I, dev, err):
     return float(np.exp(np.median(np.log(dev[half] / I[half]))))
 
 
+# markers of the log inset for what the log axes cannot show (see inset_points);
+# 7 and 6 are matplotlib.markers.CARETDOWN and CARETUP
+CARETDOWN, CARETUP = 7, 6
+BEYOND_STYLE = dict(marker="v", markersize=3.8, markeredgewidth=0.6, linestyle="none")
+CLIP_STYLE = dict(marker=CARETDOWN, markersize=3.2, markeredgewidth=0.0, linestyle="none")
+
+
+def inset_points(tbl, column, crit, deviation_sign):
+    """The inset's view of one table: (I, dev, err, drawn, beyond, missing).
+
+    ``dev`` = sign·(value − crit).  ``drawn``: finite I > 0 and dev > 0 (a
+    point on the log–log axes); ``beyond``: finite I > 0 but dev <= 0 (the run
+    lies at or beyond the critical value: marked at the lower edge);
+    ``missing``: no finite I > 0 or no value (cannot be placed at all)."""
+    I = tbl.get("inertia")
+    value = tbl.get(column)
+    err = tbl.err(column)
+    if finite(crit):
+        dev = deviation_sign * (value - crit)
+    else:
+        dev = np.full(len(tbl), np.nan)
+    placeable = np.isfinite(I) & (I > 0) & np.isfinite(dev)
+    drawn = placeable & (dev > 0)
+    beyond = placeable & (dev <= 0)
+    return I, dev, err, drawn, beyond, ~placeable
+
+
+def draw_inset_points(ins, I, dev, err, ylim, marker, color):
+    """Points with their error bars cut to ``ylim``; a caret at every cut end
+    (a bar reaching below the lower edge, e.g. below zero, or above the upper
+    one).  Returns the number of cut bars."""
+    e = np.where(np.isfinite(err) & (err > 0), err, 0.0)
+    lo, hi = dev - e, dev + e
+    cut_lo = (e > 0) & (lo < ylim[0])
+    cut_hi = (e > 0) & (hi > ylim[1])
+    lo = np.where(cut_lo, ylim[0], lo)
+    hi = np.where(cut_hi, ylim[1], hi)
+    yerr = np.vstack([dev - lo, hi - dev]) if np.any(e > 0) else None
+    ins.errorbar(I, dev, yerr=yerr, marker=marker, color=color, linestyle="none",
+                 markerfacecolor="white", markersize=3, elinewidth=0.4, capsize=0.8,
+                 zorder=3)
+    if cut_lo.any():
+        ins.plot(I[cut_lo], np.full(cut_lo.sum(), ylim[0]), color=color, clip_on=False,
+                 zorder=4, **CLIP_STYLE)
+    if cut_hi.any():
+        ins.plot(I[cut_hi], np.full(cut_hi.sum(), ylim[1]), color=color, clip_on=False,
+                 zorder=4, **{**CLIP_STYLE, "marker": CARETUP})
+    return int(cut_lo.sum() + cut_hi.sum())
+
+
+def _runs(n):
+    return f"{n} run" + ("" if n == 1 else "s")
+
+
 def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
                     inset_ylabel, deviation_sign, inset_rect, legend_loc,
                     crit_label, headroom=0.0):
-    """Main panel value(I) and log–log inset of sign·(value − crit)."""
+    """Main panel value(I) and log–log inset of sign·(value − crit).
+
+    Every run is accounted for in the inset: runs at or beyond the critical
+    value (no logarithm) are triangles on the lower edge, error bars cut by
+    the axes end in a caret, and the legend says how many of each, and how
+    many runs have no value at all.  The inset's line is a slope-1 guide,
+    not a fit: values.json has no fitted exponent."""
     tab = ctx.tables.inertia
     series, random = split_kinds(tab)
     sweep = ctx.values["inertia_sweep"]
@@ -80,6 +142,36 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
             ax.set_ylim(lo, hi + headroom * (hi - lo))
         else:
             ax.set_ylim(lo + headroom * (hi - lo), hi)
+    # --- what the inset can and cannot show ----------------------------------
+    groups = [(inset_points(tbl, column, crit, deviation_sign), marker, color)
+              for tbl, marker, color in ((series, "o", COLOR["series"]),
+                                         (random, "s", COLOR["random"]))]
+    I_pos = np.concatenate([g[0][0][g[0][3]] for g in groups])
+    d_pos = np.concatenate([g[0][1][g[0][3]] for g in groups])
+    e_pos = np.concatenate([g[0][2][g[0][3]] for g in groups])
+    I_edge = np.concatenate([g[0][0][g[0][3] | g[0][4]] for g in groups])
+    n_beyond = sum(int(g[0][4].sum()) for g in groups)
+    n_missing = sum(int(g[0][5].sum()) for g in groups)
+    xl = log_limits(I_edge, pad=1.8)
+    yl = log_limits(d_pos, pad=2.0)
+    n_cut = 0
+    if xl and yl:
+        for (I, dev, err, drawn, _, _), _, _ in groups:
+            e = np.where(np.isfinite(err[drawn]) & (err[drawn] > 0), err[drawn], 0.0)
+            n_cut += int(np.sum((e > 0) & ((dev[drawn] - e < yl[0]) | (dev[drawn] + e > yl[1]))))
+    inner = inset_ylabel.strip("$")
+    # the inset's legend entries join the main legend (the inset is too small)
+    if xl and yl:
+        ax.plot([], [], "-", color="k", lw=0.7, label="inset: slope-1 guide, not a fit")
+        if n_beyond:
+            ax.plot([], [], color="0.3", markerfacecolor="0.3",
+                    label=rf"inset: {_runs(n_beyond)} beyond the axis (${inner}\leq0$)",
+                    **BEYOND_STYLE)
+        if n_cut:
+            ax.plot([], [], color="0.3", label="inset: error bar cut at the axis",
+                    **CLIP_STYLE)
+    if n_missing:
+        ax.plot([], [], " ", label=f"{_runs(n_missing)} without a value, not drawn")
     # --- inset: deviation from the critical value --------------------------
     # the preferred corner first; another one if the data would be covered
     candidates = [inset_rect] + [r for r in INSET_RECTS if r != inset_rect]
@@ -88,39 +180,38 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
     inset_box = (x0 - 0.12, y0 - 0.12, x0 + w, y0 + h)
     legend_clear_of(ax, avoid=[inset_box],
                     locs=[legend_loc] + [l for l in LEGEND_LOCS if l != legend_loc])
+    if not (xl and yl):
+        # nothing positive to show on log axes (e.g. no critical value): say so
+        # where the inset would be
+        why = "no critical value" if not finite(crit) else rf"no run with ${inner}>0$"
+        ax.text(x0 + 0.5 * w, y0 + 0.5 * h, f"log inset left out:\n{why}",
+                transform=ax.transAxes, ha="center", va="center", fontsize=6.5,
+                color="0.3")
+        ctx.notes.append(f"{column}: log inset left out ({why})")
+        return fig
     ins = ax.inset_axes(rect)
     ins.set_xscale("log")
     ins.set_yscale("log")
-    all_dev = []
-    for tbl, marker, color in ((series, "o", COLOR["series"]), (random, "s", COLOR["random"])):
-        I = tbl.get("inertia")
-        dev = deviation_sign * (tbl.get(column) - crit) if finite(crit) else np.full(len(tbl), np.nan)
-        ok = np.isfinite(I) & np.isfinite(dev) & (I > 0) & (dev > 0)
-        all_dev.append((I[ok], dev[ok], tbl.err(column)[ok]))
-        errorbar(ins, I, dev, tbl.err(column), marker=marker, color=color,
-                 markerfacecolor="white", markersize=3, elinewidth=0.4, capsize=0.8)
-    I_pos, d_pos, e_pos = (np.concatenate([t[i] for t in all_dev]) for i in range(3))
-    xl = log_limits(I_pos, pad=1.8)
-    yl = log_limits(d_pos, pad=2.0)
-    if xl and yl:
-        ins.set_xlim(*xl)
-        ins.set_ylim(*yl)
-        amp = guide_amplitude(slope, slope_err, I_pos, d_pos, e_pos)
-        xs = np.array(xl)
-        ins.plot(xs, amp * xs, "-", color="k", lw=0.7, zorder=0)
-        ins.text(0.95, 0.06, "slope 1", transform=ins.transAxes, ha="right",
-                 va="bottom", fontsize=6.5)
-    else:
-        # nothing positive to show on log axes (e.g. no critical value)
-        ins.remove()
-        ctx.notes.append(f"{column}: log inset left out (no positive deviation)")
-        return fig
+    ins.set_xlim(*xl)
+    ins.set_ylim(*yl)
+    for (I, dev, err, drawn, beyond, _), marker, color in groups:
+        draw_inset_points(ins, I[drawn], dev[drawn], err[drawn], yl, marker, color)
+        if beyond.any():
+            # at or beyond the critical value: a triangle on the lower edge
+            ins.plot(I[beyond], np.full(beyond.sum(), yl[0]), color=color,
+                     markerfacecolor=color, clip_on=False, zorder=5, **BEYOND_STYLE)
+    amp = guide_amplitude(slope, slope_err, I_pos, d_pos, e_pos)
+    xs = np.array(xl)
+    ins.plot(xs, amp * xs, "-", color="k", lw=0.7, zorder=0)
+    ins.text(0.95, 0.06, "slope 1", transform=ins.transAxes, ha="right",
+             va="bottom", fontsize=6.5)
     ins.set_xlabel(LABEL["inertia"], fontsize=7, labelpad=0.5)
     ins.set_ylabel(inset_ylabel, fontsize=7, labelpad=0.5)
     ins.tick_params(labelsize=6, which="both", pad=1.5)
     ins.minorticks_off()
-    ctx.notes.append(f"{column}: {len(I_pos)} of {len(tab)} runs in the log inset "
-                     "(non-positive deviations skipped)")
+    ctx.notes.append(f"{column}: {len(I_pos)} of {len(tab)} runs on the log inset, "
+                     f"{n_beyond} marked at its edge (beyond the critical value), "
+                     f"{n_missing} without a value; {n_cut} error bars cut with a caret")
     return fig
 
 

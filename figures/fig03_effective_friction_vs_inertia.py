@@ -1,7 +1,9 @@
 """Fig. 3: effective friction μ_eff = −σ_xy/σ_yy against the inertia number.
 
-Symbols as in Fig. 2; inset: μ_eff(I) − μ_crit on log–log axes with the
-slope-1 line of the small-I linear fit (critical.json, inertia sweep).
+Symbols as in Fig. 2; inset: μ_eff(I) − μ_crit on log–log axes (μ_crit
+from critical.json, inertia sweep) with a slope-1 guide line, not a fit;
+runs with μ_eff ≤ μ_crit are triangles on the inset's lower edge and cut
+error bars end in a caret, as in Fig. 2.
 """
 from __future__ import annotations
 
