@@ -11,6 +11,7 @@ import numpy as np
 
 from .common import (COLOR, LABEL, LEGEND_LOCS, Context, errorbar, finite,
                      legend_clear_of, mean_and_err, new_figure, save)
+from .reference_packings import PHI_RCP, PHI_RLP, legend_label
 
 NAME = "fig05_solid_fraction_vs_friction"
 
@@ -46,7 +47,35 @@ def crit_points(ctx: Context, key):
     return out
 
 
-def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc):
+# the reference packings: (kind, value, line style)
+REFERENCE_LINES = (("RCP", PHI_RCP, dict(ls="--", lw=0.8, color="0.45")),
+                   ("RLP", PHI_RLP, dict(ls="-.", lw=0.8, color="0.45")))
+
+
+def reference_lines(ax, hlines):
+    """Labelled horizontal lines at literature values (the legend names their
+    sources), with the y range widened to show them clear of the frame.
+    Returns thin bands (axes fraction) around the lines for the legend to avoid."""
+    if not hlines:
+        return []
+    lo, hi = ax.get_ylim()
+    values = [v for _, v, _ in hlines]
+    lo, hi = min(lo, *values), max(hi, *values)
+    pad = 0.07 * (hi - lo)
+    ax.set_ylim(lo - pad, hi + pad)
+    top = max(values)
+    for kind, value, style in hlines:
+        ax.axhline(value, zorder=0, label=legend_label(kind), **style)
+        # the name just inside the line: below the upper one, above the others
+        ax.text(0.99, value, f" {kind} ", transform=ax.get_yaxis_transform(), ha="right",
+                va="top" if value == top else "bottom", fontsize=6.5,
+                color=style.get("color", "k"))
+    lo, hi = ax.get_ylim()
+    return [(0.0, f - 0.015, 1.0, f + 0.015) for f in ((v - lo) / (hi - lo) for v in values)]
+
+
+def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc, hlines=()):
+    """Main panel of Figs. 5-7; ``hlines``: (kind, value, style) reference lines."""
     groups = dispersity_tables(ctx.tables.friction)
     fig = new_figure()
     ax = fig.add_subplot(111)
@@ -64,12 +93,15 @@ def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc):
                  markeredgewidth=1.0, color="k", zorder=5,
                  label=None if d in labelled else rf"$I\to0$ fit, {d}")
         labelled.add(d)
+    avoid = reference_lines(ax, hlines)
     ax.set_xlabel(LABEL["friction"])
     ax.set_ylabel(ylabel)
-    legend_clear_of(ax, locs=[legend_loc] + [l for l in LEGEND_LOCS if l != legend_loc])
+    legend_clear_of(ax, avoid=avoid,
+                    locs=[legend_loc] + [l for l in LEGEND_LOCS if l != legend_loc])
     return fig
 
 
 def plot(ctx: Context, out_dir):
-    fig = plot_vs_friction(ctx, "phi", "phi_crit", LABEL["phi"], "upper right")
+    fig = plot_vs_friction(ctx, "phi", "phi_crit", LABEL["phi"], "upper right",
+                           hlines=REFERENCE_LINES)
     return save(fig, out_dir, NAME)
