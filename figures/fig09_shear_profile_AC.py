@@ -4,7 +4,11 @@ Lines: the fitted law of each material, A cos(k (y − y_c)) (solid) or
 A cosh(k (y − y_c)) (dotted), whichever shape its fit found (values.json),
 y_c the middle of each region.  Filled symbols: layers used in the fits; open: layers next to an
 interface, left out.  If the nonlocal model has produced a prediction it is
-drawn dashed grey.
+drawn dashed grey: the one-length linear nonlocal model of
+pipeline/NONLOCAL_MODEL.md (ℓ² γ̇'' = (μ_crit(y) − τ) γ̇), with μ_crit of each
+material from the homogeneous runs (critical.json) and ℓ calibrated on the
+measured μ_eff of all systems (values.json "model", calibration "all"); the
+legend says so.  The fluidity model is drawn in Fig. 13 only.
 
 ``plot_profiles`` is shared with Fig. 10.
 """
@@ -23,6 +27,29 @@ def system_label(ctx: Context, s):
     row = ctx.tables.system(s)
     return (rf"{s}: $(\mu_\mathrm{{lo}},\mu_\mathrm{{up}})=({fmt_mu(row['friction'])},"
             rf"{fmt_mu(row['friction_upper'])})$")
+
+
+def model_label(ctx: Context) -> str:
+    """Legend label of the grey curve: which model, calibrated on what (from
+    values.json["model"]["calibrations"]["all"], whose prediction is drawn)."""
+    cal = (ctx.values.get("model") or {}).get("calibrations", {}).get("all") or {}
+    used = cal.get("systems_used") or []
+    who = ", ".join(used) if used else "the two-material systems"
+    ell = (cal.get("ell_over_d") or {}).get("mean")
+    if cal.get("ell_at_search_bound"):
+        tag = r"$\ell$ at its search bound"
+    elif ell is not None and finite_number(ell):
+        tag = rf"$\ell={ell:.2g}\,d$"
+    else:
+        tag = r"$\ell$ n/a"
+    return ("nonlocal model\n"
+            r"($\mu_\mathrm{crit}$: homogeneous runs;" "\n"
+            rf"$\ell$ fitted to $\mu_\mathrm{{eff}}$ of {who};" "\n"
+            f"{tag})")
+
+
+def finite_number(x) -> bool:
+    return isinstance(x, (int, float)) and np.isfinite(x)
 
 
 def plot_profiles(ctx: Context, systems, markers):
@@ -81,7 +108,7 @@ def plot_profiles(ctx: Context, systems, markers):
     handles += [Line2D([], [], color="0.3", label=FIT_LABEL[shape], **FIT_STYLE[shape])
                 for shape in sorted(shapes)]
     if model_drawn:
-        handles.append(Line2D([], [], color=COLOR["model"], ls="--", label="model prediction"))
+        handles.append(Line2D([], [], color=COLOR["model"], ls="--", label=model_label(ctx)))
     ax.set_xlabel(LABEL["y"])
     ax.set_ylabel(LABEL["strain"])
     # above the axes: the profiles and model curves can fill the whole panel
