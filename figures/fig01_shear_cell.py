@@ -2,15 +2,26 @@
 
 (a) A cut through the final snapshot at z = Lz/2 (each sphere as the circle it
 makes in that plane), the simulation box (solid), its periodic images in x
-and the Lees–Edwards images above and below, shifted by ±δx (dashed), and
-the relative velocities ±v_shear of the images above and below.  Grains are
-coloured by v_x/v_shear, images by the velocity they carry (v_x ± v_shear),
-faded.
+and the Lees–Edwards images above and below, shifted by ±δx (dashed).
+Velocities follow the project's convention γ̇ = v_shear/(2 Ly) (README,
+paper/sections/method.tex): the image above moves at +v_shear relative to
+the box, so with the velocity profile centred on the box (mean flow at rest)
+the planes y = Ly and y = 0 move at ±v_shear/2, as in Fig. 8.  The arrows on
+those two planes carry ±v_shear/2; the arrows inside the images their
+velocity ±v_shear relative to the box.  Grains are coloured by v_x/v_shear,
+images by the velocity they carry (v_x ± v_shear), faded.
 
 (b) The force network of the same frame, from the contacts the simulator
 wrote (tables/contacts.csv): every force-carrying contact whose midpoint
 lies within Lz/4 of the cut plane, as the segment from grain i to the
-touching image of j, projected on the x–y plane, line width ∝ normal force.
+touching image of j, projected on the x–y plane, line width ∝ normal force;
+a line-width legend gives the scale in units of p d² (p the imposed σ_yy, d
+the mean diameter of the run, both from its row of inertia.csv), or in units
+of the mean contact force if that row is not found.
+
+Lengths on both panels are in units of d (the run's mean diameter from
+inertia.csv; 2 simulation units, i.e. radius-1 grains, if the row is not
+found).
 """
 from __future__ import annotations
 
@@ -41,6 +52,68 @@ def _v_shear(meta, x_y, vx, Ly):
     return math.nan, "unknown"
 
 
+def run_scales(ctx: Context):
+    """(d, p, source): the mean diameter and imposed pressure of the snapshot's
+    run, read from its row of inertia.csv (matched by run_dir); d = 2 (grains
+    of radius 1) and p = NaN if the row or the column is not there."""
+    run = str(ctx.tables.snapshot_meta.get("run_dir") or "")
+    tab = ctx.tables.inertia
+    if run and "run_dir" in tab:
+        rows = np.nonzero(np.char.strip(tab["run_dir"].astype(str)) == run)[0]
+        if rows.size:
+            d = float(tab.get("diameter")[rows[0]])
+            p = float(tab.get("pressure")[rows[0]])
+            if math.isfinite(d) and d > 0:
+                return d, (p if math.isfinite(p) and p > 0 else math.nan), "inertia.csv"
+    return 2.0, math.nan, "default"
+
+
+def _nice_step(span, target=5):
+    """A step of 1, 2 or 5 × 10^k giving about ``target`` intervals over span."""
+    raw = span / max(target, 1)
+    k = 10.0 ** math.floor(math.log10(raw))
+    return min((m * k for m in (1.0, 2.0, 5.0, 10.0)), key=lambda v: abs(math.log(v / raw)))
+
+
+def ticks_in_d(ax, d, axis):
+    """Ticks of ``axis`` ('x' or 'y') at round multiples of d, labelled in d."""
+    lo, hi = ax.get_xlim() if axis == "x" else ax.get_ylim()
+    step = _nice_step((hi - lo) / d)
+    n0, n1 = math.ceil(lo / d / step), math.floor(hi / d / step)
+    vals = [n * step for n in range(n0, n1 + 1)]
+    labels = [f"{v:g}".replace("-", "\u2212") for v in vals]
+    pos = [v * d for v in vals]
+    if axis == "x":
+        ax.set_xticks(pos, labels)
+        ax.set_xlim(lo, hi)
+    else:
+        ax.set_yticks(pos, labels)
+        ax.set_ylim(lo, hi)
+
+
+def _nice_values(ref):
+    """Three round numbers (1, 2, 5 × 10^k) around ref: about ref/2, ref, 2 ref."""
+    out = []
+    for target in (0.5 * ref, ref, 2.0 * ref):
+        k = 10.0 ** math.floor(math.log10(target))
+        out.append(min((m * k for m in (1.0, 2.0, 5.0, 10.0)),
+                       key=lambda v: abs(math.log(v / target))))
+    return sorted(set(out))
+
+
+def force_scale_legend(ax, fn_mean, unit, unit_label, width_per_mean):
+    """Line-width legend: a few forces, in units of ``unit``, drawn with the
+    width the network uses for them (width_per_mean per mean force)."""
+    handles = []
+    for f in _nice_values(fn_mean / unit):
+        lw = width_per_mean * f * unit / fn_mean
+        handles += ax.plot([], [], color="k", lw=lw, solid_capstyle="round",
+                           label=f"{f:g}")
+    return ax.legend(handles=handles, loc="upper center", ncol=len(handles),
+                     title=rf"$f_n$ [{unit_label}]", fontsize=6.5, title_fontsize=6.5,
+                     handlelength=1.4, columnspacing=0.8, borderaxespad=0.2)
+
+
 def contact_segments(contacts, x, y, z, Lx, Ly, Lz, delta):
     """(segments [n, 2, 2] in x–y, z of their midpoints, fn) of the contacts:
     grain i to the image (kx, ky, kz) of j, i.e. x_j + kx Lx + ky δx, y_j + ky Ly."""
@@ -54,23 +127,32 @@ def contact_segments(contacts, x, y, z, Lx, Ly, Lz, delta):
     return segments, 0.5 * (z[i] + zj), contacts.get("fn")
 
 
-def draw_force_network(ax, ctx, Lx, Ly, Lz, delta, ylim):
+def draw_force_network(ax, ctx, Lx, Ly, Lz, delta, ylim, d=2.0, p=math.nan):
     snap = ctx.tables.snapshot
     x, y, z = (snap.get(k) for k in ("x", "y", "z"))
     segments, zmid, fn = contact_segments(ctx.tables.contacts, x, y, z, Lx, Ly, Lz, delta)
     dz = np.mod(zmid, Lz) - 0.5 * Lz
     keep = np.isfinite(fn) & (fn > 0) & (np.abs(dz) < 0.25 * Lz)
+    width_per_mean = 0.8  # line width (pt) of the mean force; width ∝ normal force
     if keep.any():
-        widths = 0.8 * fn[keep] / np.mean(fn[keep])  # line width ∝ normal force
+        fn_mean = float(np.mean(fn[keep]))
+        widths = width_per_mean * fn[keep] / fn_mean
         ax.add_collection(LineCollection(segments[keep], linewidths=widths, colors="k",
                                          capstyle="round", zorder=2))
+        if math.isfinite(p):
+            force_scale_legend(ax, fn_mean, p * d * d, r"$p\,d^2$", width_per_mean)
+        else:
+            force_scale_legend(ax, fn_mean, fn_mean, r"$\langle f_n\rangle$", width_per_mean)
     ax.add_patch(Rectangle((0, 0), Lx, Ly, fill=False, lw=1.1, ec="k", zorder=4))
     pad = NET_PAD * Lx
     ax.set_xlim(-pad, Lx + pad)
     ax.set_ylim(*ylim)  # the same y scale as the cut beside it
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$x$")
-    ax.tick_params(top=False, right=False, labelleft=False)
+    ticks_in_d(ax, d, "x")
+    ticks_in_d(ax, d, "y")
+    ax.set_xlabel(r"$x/d$")
+    ax.set_ylabel(r"$y/d$", labelpad=1)
+    ax.tick_params(top=False, right=False)
     ax.set_title(r"force network, width $\propto f_n$")
     ctx.notes.append(f"fig01: {int(keep.sum())} of {len(fn)} contacts drawn "
                      f"(midpoint within Lz/4 of the cut)")
@@ -138,9 +220,12 @@ def plot(ctx: Context, out_dir):
                                    ls=box_ls, ec="k" if central else "0.3",
                                    zorder=4 if central else 3))
 
-    # relative motion of the Lees–Edwards images
+    # velocities relative to the box centre (centred profile, γ̇ = v_shear/(2 Ly)):
+    # the images move at ±v_shear (arrows inside them), the planes y = Ly and
+    # y = 0 between box and image at ±v_shear/2 (arrows on those planes, as in Fig. 8)
     bbox = dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)
-    for iy, sign, label in ((1, 1, r"$+v_\mathrm{shear}$"), (-1, -1, r"$-v_\mathrm{shear}$")):
+    for iy, sign, label in ((1, 1, r"image: $+v_\mathrm{shear}$"),
+                            (-1, -1, r"image: $-v_\mathrm{shear}$")):
         yy = Ly + 0.55 * wy if iy > 0 else -0.55 * wy
         x0 = 0.5 * Lx - sign * 0.22 * Lx
         ax.annotate("", xy=(x0 + sign * 0.44 * Lx, yy), xytext=(x0, yy),
@@ -149,6 +234,15 @@ def plot(ctx: Context, out_dir):
         x_end = x0 + sign * 0.44 * Lx
         ax.text(x_end + sign * 0.03 * Lx, yy, label, ha="left" if sign > 0 else "right",
                 va="center", zorder=6, bbox=bbox)
+    for yb, sign, label in ((Ly, 1, r"$+v_\mathrm{shear}/2$"), (0.0, -1, r"$-v_\mathrm{shear}/2$")):
+        # beside the box: the whole plane y = yb moves at sign·v_shear/2
+        x0 = Lx + 0.04 * Lx if sign > 0 else -0.04 * Lx
+        x1 = x0 + sign * 0.34 * Lx
+        ax.annotate("", xy=(x1, yb), xytext=(x0, yb),
+                    arrowprops=dict(arrowstyle="-|>", lw=1.2, color="k",
+                                    mutation_scale=8, shrinkA=0, shrinkB=0), zorder=6)
+        ax.text(0.5 * (x0 + x1), yb + sign * 0.04 * wy, label, ha="center",
+                va="bottom" if sign > 0 else "top", zorder=6, bbox=bbox)
     # the accumulated Lees–Edwards offset δx at the upper boundary
     if delta > 0.02 * Lx:
         yd = Ly + 0.12 * wy
@@ -161,8 +255,11 @@ def plot(ctx: Context, out_dir):
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$x$")
-    ax.set_ylabel(r"$y$")
+    d, p, scale_src = run_scales(ctx)
+    ticks_in_d(ax, d, "x")
+    ticks_in_d(ax, d, "y")
+    ax.set_xlabel(r"$x/d$")
+    ax.set_ylabel(r"$y/d$")
     ax.tick_params(top=False, right=False)
     if has_v:
         sm = ax.collections[0]
@@ -170,5 +267,8 @@ def plot(ctx: Context, out_dir):
         cb.set_label(r"$v_x/v_\mathrm{shear}$")
         cb.solids.set_alpha(1.0)
         ctx.notes.append(f"fig01: v_shear {v_src}")
-    draw_force_network(ax_net, ctx, Lx, Ly, Lz, delta, ylim)
+    if scale_src != "inertia.csv":
+        ctx.notes.append("fig01: the snapshot's run is not in inertia.csv: lengths in d = 2, "
+                         "forces in units of their mean")
+    draw_force_network(ax_net, ctx, Lx, Ly, Lz, delta, ylim, d=d, p=p)
     return save(fig, out_dir, NAME)
