@@ -2,8 +2,9 @@
 against what is observed.
 
 (a) the cell: weaker material (μ_lo) below the interface, stronger (μ_up)
-above, sheared by the Lees–Edwards images moving at ±v_shear/2 relative to
-the box centre.  (b) the naive velocity profile: τ is uniform; if only the
+above, sheared by the Lees–Edwards images (they move at ±v_shear relative to
+the box, γ̇ = v_shear/(2 Ly)); the arrows give the velocity ±v_shear/2 of the
+planes y = Ly and y = 0 relative to the box centre, as in Fig. 1.  (b) the naive velocity profile: τ is uniform; if only the
 lower material flows it carries the whole displacement, at I_lo = I_glob/
 (y_int/Ly), so τ = μ_eff,lo(I_lo) from the homogeneous runs (μ_crit + slope·I,
 critical.json); this τ stays below μ_crit,up, so the upper material is rigid.
