@@ -47,7 +47,7 @@ def guide_amplitude(slope, slope_err, I, dev, err):
 # markers of the log inset for what the log axes cannot show (see inset_points);
 # 7 and 6 are matplotlib.markers.CARETDOWN and CARETUP
 CARETDOWN, CARETUP = 7, 6
-BEYOND_STYLE = dict(marker="v", markersize=3.8, markeredgewidth=0.6, linestyle="none")
+BEYOND_STYLE = dict(marker="v", markersize=4.2, markeredgewidth=0.8, linestyle="none")
 CLIP_STYLE = dict(marker=CARETDOWN, markersize=3.2, markeredgewidth=0.0, linestyle="none")
 
 
@@ -160,18 +160,30 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
             e = np.where(np.isfinite(err[drawn]) & (err[drawn] > 0), err[drawn], 0.0)
             n_cut += int(np.sum((e > 0) & ((dev[drawn] - e < yl[0]) | (dev[drawn] + e > yl[1]))))
     inner = inset_ylabel.strip("$")
-    # the inset's legend entries join the main legend (the inset is too small)
+    # the inset's own legend, below the axes (the inset is too small for it):
+    # proxies named "_..." stay out of the main legend
+    entries = []
     if xl and yl:
-        ax.plot([], [], "-", color="k", lw=0.7, label="inset: slope-1 guide, not a fit")
+        entries.append((ax.plot([], [], "-", color="k", lw=0.7, label="_guide")[0],
+                        "slope-1 guide, not a fit"))
         if n_beyond:
-            ax.plot([], [], color="0.3", markerfacecolor="0.3",
-                    label=rf"inset: {_runs(n_beyond)} beyond the axis (${inner}\leq0$)",
-                    **BEYOND_STYLE)
+            entries.append((ax.plot([], [], color="0.3", markerfacecolor="white",
+                                    label="_beyond", **BEYOND_STYLE)[0],
+                            rf"{_runs(n_beyond)} beyond the axis (${inner}\leq0$)"))
         if n_cut:
-            ax.plot([], [], color="0.3", label="inset: error bar cut at the axis",
-                    **CLIP_STYLE)
+            entries.append((ax.plot([], [], color="0.3", label="_cut", **CLIP_STYLE)[0],
+                            "error bar cut at the axis"))
     if n_missing:
-        ax.plot([], [], " ", label=f"{_runs(n_missing)} without a value, not drawn")
+        entries.append((ax.plot([], [], " ", label="_missing")[0],
+                        f"{_runs(n_missing)} without a value, not drawn"))
+    if entries:
+        handles, labels = zip(*entries)
+        inset_legend = ax.legend(handles, labels, title="inset:", loc="upper left",
+                                 bbox_to_anchor=(0.0, -0.2), ncol=2, fontsize=6.5,
+                                 title_fontsize=6.5, columnspacing=1.0,
+                                 borderaxespad=0.0, alignment="left")
+        ax.add_artist(inset_legend)
+        inset_legend.set_clip_on(False)  # add_artist clips it to the axes
     # --- inset: deviation from the critical value --------------------------
     # the preferred corner first; another one if the data would be covered
     candidates = [inset_rect] + [r for r in INSET_RECTS if r != inset_rect]
@@ -199,7 +211,7 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
         if beyond.any():
             # at or beyond the critical value: a triangle on the lower edge
             ins.plot(I[beyond], np.full(beyond.sum(), yl[0]), color=color,
-                     markerfacecolor=color, clip_on=False, zorder=5, **BEYOND_STYLE)
+                     markerfacecolor="white", clip_on=False, zorder=5, **BEYOND_STYLE)
     amp = guide_amplitude(slope, slope_err, I_pos, d_pos, e_pos)
     xs = np.array(xl)
     ins.plot(xs, amp * xs, "-", color="k", lw=0.7, zorder=0)
@@ -208,6 +220,7 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
     ins.set_xlabel(LABEL["inertia"], fontsize=7, labelpad=0.5)
     ins.set_ylabel(inset_ylabel, fontsize=7, labelpad=0.5)
     ins.tick_params(labelsize=6, which="both", pad=1.5)
+    ins.tick_params(axis="x", pad=3.0)  # room for the edge markers
     ins.minorticks_off()
     ctx.notes.append(f"{column}: {len(I_pos)} of {len(tab)} runs on the log inset, "
                      f"{n_beyond} marked at its edge (beyond the critical value), "

@@ -65,6 +65,15 @@ def legend_texts(ax):
     return [t.get_text() for t in leg.get_texts()], leg
 
 
+def all_legend_texts(ax):
+    """Texts (title included) of every legend of ax: its legend and those added as artists."""
+    from matplotlib.legend import Legend
+    legends = {id(c): c for c in ax.get_children() if isinstance(c, Legend)}
+    assert legends, "no legend"
+    return [t.get_text() for leg in legends.values()
+            for t in [leg.get_title(), *leg.get_texts()]]
+
+
 def handles_of(leg):
     """The legend's handles (``legendHandles`` before matplotlib 3.7)."""
     return getattr(leg, "legend_handles", None) or leg.legendHandles
@@ -180,7 +189,7 @@ def test_inset_marks_a_run_beyond_the_critical_value(ctx, drawn, module, column,
     assert np.any(np.isclose(tri[:, 0], I_beyond))
     assert np.allclose(tri[:, 1], ins.get_ylim()[0])        # on the lower edge
     n = expected.size
-    texts, _ = legend_texts(ax)
+    texts = all_legend_texts(ax)
     assert any(f"{n} run{'' if n == 1 else 's'} beyond the axis" in t for t in texts), texts
     assert any("slope-1 guide, not a fit" in t for t in texts), texts
 
@@ -203,7 +212,7 @@ def test_inset_marks_an_error_bar_it_cuts(ctx, drawn, module, column):
     for coll in ins.collections:
         for seg in coll.get_segments():
             assert np.min(seg[:, 1]) >= ins.get_ylim()[0] * (1 - 1e-9)
-    texts, _ = legend_texts(ax)
+    texts = all_legend_texts(ax)
     assert any("error bar cut" in t for t in texts), texts
 
 
