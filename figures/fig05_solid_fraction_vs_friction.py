@@ -53,9 +53,10 @@ REFERENCE_LINES = (("RCP", PHI_RCP, dict(ls="--", lw=0.8, color="0.45")),
 
 
 def reference_lines(ax, hlines):
-    """Labelled horizontal lines at literature values (the legend names their
-    sources), with the y range widened to show them clear of the frame.
-    Returns thin bands (axes fraction) around the lines for the legend to avoid."""
+    """Horizontal lines at literature values, each labelled on the line with
+    its name, value and source, the y range widened to show them clear of
+    the frame.  Returns bands (axes fraction) around the lines and their
+    labels for the legend to avoid."""
     if not hlines:
         return []
     lo, hi = ax.get_ylim()
@@ -65,13 +66,13 @@ def reference_lines(ax, hlines):
     ax.set_ylim(lo - pad, hi + pad)
     top = max(values)
     for kind, value, style in hlines:
-        ax.axhline(value, zorder=0, label=legend_label(kind), **style)
-        # the name just inside the line: below the upper one, above the others
-        ax.text(0.99, value, f" {kind} ", transform=ax.get_yaxis_transform(), ha="right",
-                va="top" if value == top else "bottom", fontsize=6.5,
-                color=style.get("color", "k"))
+        ax.axhline(value, zorder=0, label=f"_{kind}", gid=kind, **style)
+        # the label just inside the line: below the upper one, above the others
+        ax.text(0.985, value, legend_label(kind), transform=ax.get_yaxis_transform(),
+                ha="right", va="top" if value == top else "bottom", fontsize=6.5,
+                color="0.3", zorder=1, gid=kind)
     lo, hi = ax.get_ylim()
-    return [(0.0, f - 0.015, 1.0, f + 0.015) for f in ((v - lo) / (hi - lo) for v in values)]
+    return [(0.0, f - 0.06, 1.0, f + 0.06) for f in ((v - lo) / (hi - lo) for v in values)]
 
 
 def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc, hlines=()):

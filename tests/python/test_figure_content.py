@@ -235,13 +235,18 @@ def test_fig05_has_rcp_and_rlp_lines_at_the_named_constants(ctx, drawn):
     for line in ax.get_lines():
         y = np.asarray(line.get_ydata(), float)
         if y.size == 2 and y[0] == y[1] and tuple(line.get_xdata()) == (0, 1):
-            flat[float(y[0])] = line.get_label()
-    assert PHI_RCP in flat and PHI_RLP in flat, flat
-    assert "Scott & Kilgour" in flat[PHI_RCP] and "Onoda & Liniger" in flat[PHI_RLP]
+            flat[line.get_gid()] = float(y[0])
+    assert flat == {"RCP": PHI_RCP, "RLP": PHI_RLP}, flat
     lo, hi = ax.get_ylim()
     assert lo < PHI_RLP < PHI_RCP < hi
-    texts, _ = legend_texts(ax)
-    assert flat[PHI_RCP] in texts and flat[PHI_RLP] in texts
+    # each line labelled on the plot with its name, value and source
+    labels = {t.get_gid(): t for t in ax.texts if t.get_gid() in flat}
+    assert set(labels) == {"RCP", "RLP"}
+    for kind, source in (("RCP", "Scott & Kilgour 1969"), ("RLP", "Onoda & Liniger 1990")):
+        text = labels[kind]
+        assert kind in text.get_text() and source in text.get_text()
+        assert f"{flat[kind]:g}" in text.get_text()
+        assert text.get_position()[1] == flat[kind]       # sits at its line
 
 
 def test_reference_packing_values_are_written_once():
