@@ -71,14 +71,19 @@ def inset_points(tbl, column, crit, deviation_sign):
     return I, dev, err, drawn, beyond, ~placeable
 
 
+def cut_bars(dev, err, ylim):
+    """(known error, bar cut at the lower edge, bar cut at the upper edge);
+    a bar reaching below zero is always cut at the lower edge."""
+    e = np.where(np.isfinite(err) & (err > 0), err, 0.0)
+    return e, (e > 0) & (dev - e < ylim[0]), (e > 0) & (dev + e > ylim[1])
+
+
 def draw_inset_points(ins, I, dev, err, ylim, marker, color):
     """Points with their error bars cut to ``ylim``; a caret at every cut end
     (a bar reaching below the lower edge, e.g. below zero, or above the upper
     one).  Returns the number of cut bars."""
-    e = np.where(np.isfinite(err) & (err > 0), err, 0.0)
+    e, cut_lo, cut_hi = cut_bars(dev, err, ylim)
     lo, hi = dev - e, dev + e
-    cut_lo = (e > 0) & (lo < ylim[0])
-    cut_hi = (e > 0) & (hi > ylim[1])
     lo = np.where(cut_lo, ylim[0], lo)
     hi = np.where(cut_hi, ylim[1], hi)
     yerr = np.vstack([dev - lo, hi - dev]) if np.any(e > 0) else None
@@ -157,8 +162,8 @@ def plot_vs_inertia(ctx: Context, column, crit_key, slope_key, ylabel,
     n_cut = 0
     if xl and yl:
         for (I, dev, err, drawn, _, _), _, _ in groups:
-            e = np.where(np.isfinite(err[drawn]) & (err[drawn] > 0), err[drawn], 0.0)
-            n_cut += int(np.sum((e > 0) & ((dev[drawn] - e < yl[0]) | (dev[drawn] + e > yl[1]))))
+            _, cut_lo, cut_hi = cut_bars(dev[drawn], err[drawn], yl)
+            n_cut += int(np.sum(cut_lo | cut_hi))
     inner = inset_ylabel.strip("$")
     # the inset's own legend, below the axes (the inset is too small for it):
     # proxies named "_..." stay out of the main legend
