@@ -5,7 +5,7 @@ A cosh(k (y − y_c)) (dotted), whichever shape its fit found (values.json),
 y_c the middle of each region.  Filled symbols: layers used in the fits; open: layers next to an
 interface, left out.  If the nonlocal model has produced a prediction it is
 drawn dashed grey: the one-length linear nonlocal model of
-pipeline/NONLOCAL_MODEL.md (ℓ² γ̇'' = (μ_crit(y) − τ) γ̇), with μ_crit of each
+pipeline/models/NONLOCAL_MODEL.md (ℓ² γ̇'' = (μ_crit(y) − τ) γ̇), with μ_crit of each
 material from the homogeneous runs (critical.json) and ℓ calibrated on the
 measured μ_eff of all systems (values.json "model", calibration "all"); the
 legend says so.  The fluidity model is drawn in Fig. 13 only.

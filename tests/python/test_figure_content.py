@@ -29,7 +29,7 @@ from figures import (fig01_shear_cell, fig02_solid_fraction_vs_inertia,  # noqa:
                      fig09_shear_profile_AC, fig10_shear_profile_AB)
 from figures.common import Context  # noqa: E402
 from figures.reference_packings import PHI_RCP, PHI_RLP  # noqa: E402
-from pipeline.tables import Table, load_tables  # noqa: E402
+from pipeline.analysis.tables import Table, load_tables  # noqa: E402
 
 CARETS = (7, 6)  # matplotlib.markers.CARETDOWN, CARETUP
 
