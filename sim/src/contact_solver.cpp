@@ -19,37 +19,59 @@ namespace granular {
 
 namespace {
 
-// Overlap a contact would end the step with, beyond what is allowed: the
-// tolerance, or the overlap it is corrected to (plus a slack, see
-// kCorrectedOverlapSlack) if it started deeper.
-inline double excess_overlap(const ContactRow& c, double un, double dt,
-                             double penetration_tolerance) {
-    const double overlap_after = -(c.gap + dt * un);
-    const double corrected_to = std::max(0.0, dt * c.gap_rate - c.gap);
-    return overlap_after -
-           std::max(penetration_tolerance,
-                    corrected_to + kCorrectedOverlapSlack * penetration_tolerance);
+using K = ScalarContact;
+
+inline K::V3 triple(const Vec3& a) { return {a.x(), a.y(), a.z()}; }
+inline K::V3 triple(const double* a) { return {a[0], a[1], a[2]}; }
+inline Vec3 vec(const K::V3& a) { return Vec3(a.x, a.y, a.z); }
+inline void store(double* out, const K::V3& a) {
+    out[0] = a.x;
+    out[1] = a.y;
+    out[2] = a.z;
 }
 
-// Relative velocity of the contact points (i minus j's image), with the
-// image's Lees–Edwards velocity and the affine dilation of the box.
+// excess_overlap() of contact_kernel.hpp for one row.
+inline double excess_overlap(const ContactRow& c, double un, double dt,
+                             double penetration_tolerance) {
+    return K::excess_overlap(c.gap, un, dt, c.gap_rate, penetration_tolerance,
+                             kCorrectedOverlapSlack * penetration_tolerance);
+}
+
+// relative_velocity() of contact_kernel.hpp for one row.
 template <class Lever>
 inline Vec3 relative_velocity(const ContactRow& c, const GrainMotion* m, const Lever& gi,
                               const Lever& gj, double dilation_rate) {
-    Vec3 u = velocity_of(m[c.i]) - velocity_of(m[c.j]);
-    u.x() -= c.image_vx;
-    u.y() += dilation_rate * c.branch_y;
-    u -= (gi.radius * spin_of(m[c.i]) + gj.radius * spin_of(m[c.j])).cross(c.normal);
-    return u;
+    return vec(K::relative_velocity(triple(m[c.i].v), triple(m[c.i].w), triple(m[c.j].v),
+                                    triple(m[c.j].w), gi.radius, gj.radius, triple(c.normal),
+                                    c.image_vx, dilation_rate, c.branch_y));
 }
 
-// Apply an impulse change of a contact to both grains (equal and opposite).
+// An impulse change of a row on both grains (equal and opposite; apply()
+// of contact_kernel.hpp).
 template <class Lever>
 inline void apply_impulse(const ContactRow& c, const Vec3& dr, GrainMotion* m, const Lever& gi,
                           const Lever& gj) {
-    velocity_of(m[c.i]) += gi.inv_mass * dr;
-    velocity_of(m[c.j]) -= gj.inv_mass * dr;
-    const Vec3 torque_dir = c.normal.cross(dr);
+    GrainMotion& a = m[c.i];
+    GrainMotion& b = m[c.j];
+    const K::GrainPair moved =
+        K::apply({triple(a.v), triple(a.w), triple(b.v), triple(b.w)}, triple(c.normal),
+                 triple(dr), gi.inv_mass, gj.inv_mass, gi.spin_gain, gj.spin_gain);
+    store(a.v, moved.vi);
+    store(a.w, moved.wi);
+    store(b.v, moved.vj);
+    store(b.w, moved.wj);
+}
+
+// The warm start's impulse on both grains: apply_impulse() in Eigen's
+// arithmetic, whose cross product the compiler fuses differently from
+// contact_kernel.hpp's. Kept so that the warm start, which every step runs
+// on the scalar side whatever kernel sweeps, gives the numbers of versions
+// <= 0.7.3; the sweeps and the residual use the kernel.
+inline void apply_warm_start_impulse(const ContactRow& c, GrainMotion* m, const GrainLever& gi,
+                                     const GrainLever& gj) {
+    velocity_of(m[c.i]) += gi.inv_mass * c.impulse;
+    velocity_of(m[c.j]) -= gj.inv_mass * c.impulse;
+    const Vec3 torque_dir = c.normal.cross(c.impulse);
     spin_of(m[c.i]) -= gi.spin_gain * torque_dir;
     spin_of(m[c.j]) -= gj.spin_gain * torque_dir;
 }
@@ -408,7 +430,7 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     double syy = 0.0;  // sum b_y R_y: the stress sum the stopping rule follows
     for (const ContactRow& c : rows_) {
         if (c.impulse.isZero(0.0)) continue;
-        apply_impulse(c, c.impulse, motion_.data(), lever_[c.i], lever_[c.j]);
+        apply_warm_start_impulse(c, motion_.data(), lever_[c.i], lever_[c.j]);
         cell.Ly_rate += box_gain * c.impulse.y() * c.branch_y;
         syy += c.impulse.y() * c.branch_y;
     }

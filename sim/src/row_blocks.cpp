@@ -1,5 +1,7 @@
 #include "granular/row_blocks.hpp"
 
+#include "granular/contact_kernel.hpp"
+
 #include "granular/contact_solver.hpp"
 
 #include <algorithm>
@@ -176,6 +178,7 @@ SweepSums RowBlocks::sweep(int strip, bool forward, bool conjugate, bool track_o
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 namespace {
@@ -341,9 +344,8 @@ inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m256d v[3
 using V = Lanes::V;
 using L = Lanes;
 
-struct V3 {
-    V x, y, z;
-};
+using CK = ContactKernel<Lanes>;  // the contact's physics (contact_kernel.hpp)
+using V3 = CK::V3;
 
 inline V3 load3(const double* x, const double* y, const double* z) {
     return {L::load(x), L::load(y), L::load(z)};
@@ -353,27 +355,6 @@ inline void store3(double* x, double* y, double* z, const V3& a) {
     L::store(y, a.y);
     L::store(z, a.z);
 }
-inline V dot(const V3& a, const V3& b) {
-    return L::fmadd(a.x, b.x, L::fmadd(a.y, b.y, L::mul(a.z, b.z)));
-}
-inline V3 cross(const V3& a, const V3& b) {
-    return {L::fmsub(a.y, b.z, L::mul(a.z, b.y)), L::fmsub(a.z, b.x, L::mul(a.x, b.z)),
-            L::fmsub(a.x, b.y, L::mul(a.y, b.x))};
-}
-// a + s b, a - s b (s per lane)
-inline V3 add_scaled(const V3& a, V s, const V3& b) {
-    return {L::fmadd(s, b.x, a.x), L::fmadd(s, b.y, a.y), L::fmadd(s, b.z, a.z)};
-}
-inline V3 sub_scaled(const V3& a, V s, const V3& b) {
-    return {L::fnmadd(s, b.x, a.x), L::fnmadd(s, b.y, a.y), L::fnmadd(s, b.z, a.z)};
-}
-inline V3 sub(const V3& a, const V3& b) {
-    return {L::sub(a.x, b.x), L::sub(a.y, b.y), L::sub(a.z, b.z)};
-}
-inline V3 add(const V3& a, const V3& b) {
-    return {L::add(a.x, b.x), L::add(a.y, b.y), L::add(a.z, b.z)};
-}
-inline V3 scale(const V3& a, V s) { return {L::mul(a.x, s), L::mul(a.y, s), L::mul(a.z, s)}; }
 inline V abs_sum(const V3& a) { return L::add(L::add(L::abs(a.x), L::abs(a.y)), L::abs(a.z)); }
 
 // Velocities, spins, 1/m and R/I of the grains `idx`, and back (the first `lanes`).
@@ -448,32 +429,16 @@ inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o, const V3& impulse
     s.gi = gather(motion, b.i + o);
     s.gj = gather(motion, b.j + o);
     const V3& n = s.n;
-    const V3 &vi = s.gi.v, &wi = s.gi.w, &vj = s.gj.v, &wj = s.gj.w;
-    // Relative velocity of the contact points (as relative_velocity()).
-    V3 u = sub(vi, vj);
-    u.x = L::sub(u.x, L::load(b.image_vx + o));
-    u.y = L::fmadd(dilation, L::load(b.branch_y + o), u.y);
-    const V3 lever_spin =
-        add_scaled(scale(wi, L::load(b.radius_i + o)), L::load(b.radius_j + o), wj);
-    u = sub(u, cross(lever_spin, n));
-    const V zero = L::set1(0.0), one = L::set1(1.0);
-    s.un = dot(u, n);
-    const V rn_old = dot(impulse, n);
-    const V rn = L::fnmadd(L::add(s.un, L::load(b.gap_rate + o)), L::load(b.inv_a_normal + o),
-                           rn_old);
-    V3 rt = sub(sub_scaled(impulse, rn_old, n),
-                scale(sub_scaled(u, s.un, n), L::load(b.inv_a_tangential + o)));
-    const V rt_norm2 = dot(rt, rt);
-    const V limit = L::mul(L::load(b.friction + o), rn);
-    const auto sliding = L::greater(rt_norm2, L::mul(limit, limit));
-    // Unselected lanes may divide by zero; the selection drops them.
-    const V shrink = L::select(sliding, L::div(limit, L::sqrt(rt_norm2)), one);
-    rt = scale(rt, shrink);
-    s.pushing_mask = L::greater(rn, zero);
-    const V3 candidate = add_scaled(rt, rn, n);
-    s.r_new = {L::keep(s.pushing_mask, candidate.x), L::keep(s.pushing_mask, candidate.y),
-               L::keep(s.pushing_mask, candidate.z)};
-    s.dr = sub(s.r_new, impulse);
+    const V3 u = CK::relative_velocity(s.gi.v, s.gi.w, s.gj.v, s.gj.w, L::load(b.radius_i + o),
+                                       L::load(b.radius_j + o), n, L::load(b.image_vx + o),
+                                       dilation, L::load(b.branch_y + o));
+    s.un = CK::dot(u, n);
+    const CK::Update up = CK::update(impulse, u, s.un, n, L::load(b.gap_rate + o),
+                                     L::load(b.inv_a_normal + o), L::load(b.inv_a_tangential + o),
+                                     L::load(b.friction + o));
+    s.r_new = up.impulse;
+    s.pushing_mask = up.pushing;
+    s.dr = CK::sub(s.r_new, impulse);
     return s;
 }
 
@@ -509,36 +474,31 @@ SweepSums RowBlocks::sweep_blocks(int first, int stop, int step, const SweepInpu
             V3 impulse = load3(b.rx + o, b.ry + o, b.rz + o);
             if constexpr (kConjugate) {
                 // The conjugate-gradient move of the impulses (ContactSolver::solve).
-                const V3 move = scale(load3(d->dx + o, d->dy + o, d->dz + o), beta);
+                const V3 move = CK::scale(load3(d->dx + o, d->dy + o, d->dz + o), beta);
                 store3(d->dx + o, d->dy + o, d->dz + o,
-                       add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
-                impulse = add(impulse, move);
+                       CK::add(move, load3(d->cx + o, d->cy + o, d->cz + o)));
+                impulse = CK::add(impulse, move);
             }
             const LaneSolve ls = solve_lanes(b, o, impulse, motion, dilation);
             const V3& n = ls.n;
             const GrainLanes &gi = ls.gi, &gj = ls.gj;
             const V branch_y = L::load(b.branch_y + o);
             if constexpr (kTrackOverlap) {
-                // excess_overlap(): overlap after the step beyond what is allowed.
-                const V gap = L::load(gaps_[k].gap + o);
-                const V gap_rate = L::load(b.gap_rate + o);
-                const V overlap_after = L::sub(zero, L::fmadd(dt, ls.un, gap));
-                const V corrected_to = L::max(zero, L::fmsub(dt, gap_rate, gap));
-                const V allowed = L::max(tolerance, L::add(corrected_to, slack));
-                max_violation = L::max(max_violation, L::sub(overlap_after, allowed));
+                max_violation = L::max(
+                    max_violation, CK::excess_overlap(L::load(gaps_[k].gap + o), ls.un, dt,
+                                                      L::load(b.gap_rate + o), tolerance, slack));
             }
             const V3& r_new = ls.r_new;
             const V3& dr = ls.dr;
             store3(b.rx + o, b.ry + o, b.rz + o, r_new);
-            // Equal and opposite on the two grains (apply_impulse()).
-            const V3 torque_dir = cross(n, dr);
-            scatter(motion, b.i + o, add_scaled(gi.v, gi.inv_mass, dr),
-                    sub_scaled(gi.w, gi.spin_gain, torque_dir), gi, lanes);
-            scatter(motion, b.j + o, sub_scaled(gj.v, gj.inv_mass, dr),
-                    sub_scaled(gj.w, gj.spin_gain, torque_dir), gj, lanes);
+            // Equal and opposite on the two grains.
+            const CK::GrainPair moved = CK::apply({gi.v, gi.w, gj.v, gj.w}, n, dr, gi.inv_mass,
+                                                  gj.inv_mass, gi.spin_gain, gj.spin_gain);
+            scatter(motion, b.i + o, moved.vi, moved.wi, gi, lanes);
+            scatter(motion, b.j + o, moved.vj, moved.wj, gj, lanes);
             if constexpr (kConjugate) {
                 store3(d->cx + o, d->cy + o, d->cz + o, dr);
-                change_norm2 = L::add(change_norm2, dot(dr, dr));
+                change_norm2 = L::add(change_norm2, CK::dot(dr, dr));
             }
             d_syy = L::fmadd(dr.y, branch_y, d_syy);
             d_sxy = L::fmadd(dr.x, branch_y, d_sxy);
@@ -572,8 +532,8 @@ ContactResidual RowBlocks::residual(int strip, double dilation_rate,
             const V ia_n = L::load(b.inv_a_normal + o), ia_t = L::load(b.inv_a_tangential + o);
             const V inv = L::div(one, L::mul(ia_n, ia_t));
             const V a_n = L::mul(ia_t, inv), a_t = L::mul(ia_n, inv);
-            const V dr_n = dot(ls.dr, ls.n);
-            const V dr2 = dot(ls.dr, ls.dr);
+            const V dr_n = CK::dot(ls.dr, ls.n);
+            const V dr2 = CK::dot(ls.dr, ls.dr);
             const V dr_t2 = L::max(zero, L::fnmadd(dr_n, dr_n, dr2));
             const V an_drn = L::mul(a_n, dr_n);
             const V r2_all = L::fmadd(L::mul(a_t, a_t), dr_t2, L::mul(an_drn, an_drn));

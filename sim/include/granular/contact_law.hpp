@@ -13,6 +13,7 @@
 // the normal part alone fixes R_n, and the tangential part is either the
 // sticking impulse or its projection onto the cone (exact, because the
 // tangential block is isotropic, so the sliding direction is u_free,t).
+#include "granular/contact_kernel.hpp"
 #include "granular/vec3.hpp"
 
 #include <cmath>
@@ -31,16 +32,17 @@ struct ContactLaw {
     // tangential parts are corrected with 1/a_n and 1/a_t separately.
     // Returns the impulse with normal part >= 0, |tangential| <= mu * normal,
     // and complementarity: zero impulse if the gap stays open.
+    // The law itself is written once for scalars and vector lanes
+    // (contact_kernel.hpp).
     Vec3 update(const Vec3& impulse, const Vec3& u, const Vec3& normal, double gap_rate) const {
-        const double un = u.dot(normal);
-        const double rn_old = impulse.dot(normal);
-        const double rn = rn_old - (un + gap_rate) * inv_a_normal;
-        if (rn <= 0.0) return Vec3::Zero();
-        Vec3 rt = (impulse - rn_old * normal) - inv_a_tangential * (u - un * normal);
-        const double rt_norm2 = rt.squaredNorm();
-        const double limit = friction * rn;
-        if (rt_norm2 > limit * limit) rt *= limit / std::sqrt(rt_norm2);
-        return rn * normal + rt;
+        using K = ScalarContact;
+        const K::V3 r = {impulse.x(), impulse.y(), impulse.z()};
+        const K::V3 v = {u.x(), u.y(), u.z()};
+        const K::V3 n = {normal.x(), normal.y(), normal.z()};
+        const K::V3 out = K::update(r, v, K::dot(v, n), n, gap_rate, inv_a_normal,
+                                    inv_a_tangential, friction)
+                              .impulse;
+        return Vec3(out.x, out.y, out.z);
     }
 
     // gap_rate: gap / dt (gap before the step; a contact may push only if it
