@@ -422,7 +422,9 @@ struct LaneSolve {
     L::M pushing_mask;  // lanes where r_new is not zero
 };
 
-inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o, const V3& impulse,
+// Forced inline: called from the sweep, GCC 12 otherwise keeps it out of line
+// and passes the whole LaneSolve through the stack (~8 % of the sweep's time).
+[[gnu::always_inline]] inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o, const V3& impulse,
                              const GrainMotion* motion, V dilation) {
     LaneSolve s;
     s.n = load3(b.nx + o, b.ny + o, b.nz + o);
