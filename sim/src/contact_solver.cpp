@@ -37,13 +37,23 @@ inline double excess_overlap(const ContactRow& c, double un, double dt,
                              kCorrectedOverlapSlack * penetration_tolerance);
 }
 
+// A row's constants as contact_kernel.hpp asks for them.
+struct ScalarRow {
+    const ContactRow& c;
+    double ri, rj;
+    double radius_i() const { return ri; }
+    double radius_j() const { return rj; }
+    double image_vx() const { return c.image_vx; }
+    double branch_y() const { return c.branch_y; }
+};
+
 // relative_velocity() of contact_kernel.hpp for one row.
 template <class Lever>
 inline Vec3 relative_velocity(const ContactRow& c, const GrainMotion* m, const Lever& gi,
                               const Lever& gj, double dilation_rate) {
     return vec(K::relative_velocity(triple(m[c.i].v), triple(m[c.i].w), triple(m[c.j].v),
-                                    triple(m[c.j].w), gi.radius, gj.radius, triple(c.normal),
-                                    c.image_vx, dilation_rate, c.branch_y));
+                                    triple(m[c.j].w), triple(c.normal), dilation_rate,
+                                    ScalarRow{c, gi.radius, gj.radius}));
 }
 
 // An impulse change of a row on both grains (equal and opposite; apply()

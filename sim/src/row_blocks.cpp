@@ -189,6 +189,9 @@ namespace {
 struct Lanes {
     using V = __m512d;
     using M = __mmask8;
+    struct V3 {
+        V x, y, z;
+    };
     static constexpr int kWidth = 8;
     static V load(const double* p) { return _mm512_load_pd(p); }
     static void store(double* p, V a) { _mm512_store_pd(p, a); }
@@ -266,6 +269,9 @@ inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m512d v[3
 struct Lanes {
     using V = __m256d;
     using M = __m256d;
+    struct V3 {
+        V x, y, z;
+    };
     static constexpr int kWidth = 4;
     static V load(const double* p) { return _mm256_load_pd(p); }
     static void store(double* p, V a) { _mm256_store_pd(p, a); }
@@ -411,6 +417,21 @@ inline void prefetch_grains(const RowBlocks::Block& b, const GrainMotion* m) {
 
 namespace {
 
+// The constants of the rows o ... o + L::kWidth - 1 of a block, as
+// contact_kernel.hpp asks for them (loaded where the kernel uses them).
+struct BlockRow {
+    const RowBlocks::Block& b;
+    int o;
+    V radius_i() const { return L::load(b.radius_i + o); }
+    V radius_j() const { return L::load(b.radius_j + o); }
+    V image_vx() const { return L::load(b.image_vx + o); }
+    V branch_y() const { return L::load(b.branch_y + o); }
+    V gap_rate() const { return L::load(b.gap_rate + o); }
+    V inv_a_normal() const { return L::load(b.inv_a_normal + o); }
+    V inv_a_tangential() const { return L::load(b.inv_a_tangential + o); }
+    V friction() const { return L::load(b.friction + o); }
+};
+
 // The local solve of the rows of one register of a block (lanes o ...
 // o + L::kWidth - 1) at the grains' current velocities: the contact law of
 // ContactLaw::update, lane by lane. Used by the sweep, which applies dr, and
@@ -422,24 +443,21 @@ struct LaneSolve {
     L::M pushing_mask;  // lanes where r_new is not zero
 };
 
-// Forced inline: called from the sweep, GCC 12 otherwise keeps it out of line
-// and passes the whole LaneSolve through the stack (~8 % of the sweep's time).
-[[gnu::always_inline]] inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o, const V3& impulse,
-                             const GrainMotion* motion, V dilation) {
+// Forced inline (BENCHMARKS.md, "One contact law ..."): GCC 12 leaves it
+// out of line and passes the whole LaneSolve through the stack, 8 % of the
+// AVX-512 sweep's time and 7 % of the AVX2 one's.
+[[gnu::always_inline]] inline LaneSolve solve_lanes(const RowBlocks::Block& b, int o,
+                                                    const V3& impulse,
+                                                    const GrainMotion* motion, V dilation) {
     LaneSolve s;
     s.n = load3(b.nx + o, b.ny + o, b.nz + o);
     s.gi = gather(motion, b.i + o);
     s.gj = gather(motion, b.j + o);
     const V3& n = s.n;
-    const V3 u = CK::relative_velocity(s.gi.v, s.gi.w, s.gj.v, s.gj.w, L::load(b.radius_i + o),
-                                       L::load(b.radius_j + o), n, L::load(b.image_vx + o),
-                                       dilation, L::load(b.branch_y + o));
+    const BlockRow row{b, o};
+    const V3 u = CK::relative_velocity(s.gi.v, s.gi.w, s.gj.v, s.gj.w, n, dilation, row);
     s.un = CK::dot(u, n);
-    const CK::Update up = CK::update(impulse, u, s.un, n, L::load(b.gap_rate + o),
-                                     L::load(b.inv_a_normal + o), L::load(b.inv_a_tangential + o),
-                                     L::load(b.friction + o));
-    s.r_new = up.impulse;
-    s.pushing_mask = up.pushing;
+    s.r_new = CK::update(impulse, u, s.un, n, row, s.pushing_mask);
     s.dr = CK::sub(s.r_new, impulse);
     return s;
 }

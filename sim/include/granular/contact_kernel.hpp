@@ -2,7 +2,7 @@
 // The physics of one contact update, written once for any lane type.
 //
 // A "kit" K supplies a number type K::V (a double, or a vector register of
-// doubles), a mask type K::M and the arithmetic the update needs (add, sub,
+// doubles), its triple K::V3, a mask type K::M and the arithmetic the update needs (add, sub,
 // mul, div, sqrt, max, fmadd/fmsub/fnmadd, greater, select, keep, set1). The
 // functions below are the contact's kinematics and law in terms of the kit:
 // the scalar sweep and residual (contact_solver.cpp) use ScalarKit, the
@@ -21,26 +21,15 @@
 
 namespace granular {
 
-// Three components of kit numbers: a vector, or one vector per lane.
-template <class V>
-struct Triple {
-    V x, y, z;
-};
-
 template <class K>
 struct ContactKernel {
     using V = typename K::V;
     using M = typename K::M;
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-// A vector register type as V: GCC drops its alignment attribute from the
-// template argument, and the register keeps its alignment anyway.
-#pragma GCC diagnostic ignored "-Wignored-attributes"
-#endif
-    using V3 = Triple<V>;
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+    // Three components of kit numbers (a vector, or one vector per lane),
+    // declared by the kit itself: a vector register type as a template
+    // argument loses its attributes in GCC, and a struct of such members is
+    // then copied through integer registers (measured on AVX2, BENCHMARKS.md).
+    using V3 = typename K::V3;
 
     static V dot(const V3& a, const V3& b) {
         return K::fmadd(a.x, b.x, K::fmadd(a.y, b.y, K::mul(a.z, b.z)));
@@ -65,39 +54,44 @@ struct ContactKernel {
     }
 
     // Relative velocity of the contact points, i minus the image of j: the
-    // image's Lees–Edwards velocity (image_vx) and the box's affine
-    // dilation (dilation b_y in y) included.
-    static V3 relative_velocity(const V3& vi, const V3& wi, const V3& vj, const V3& wj, V ri,
-                                V rj, const V3& n, V image_vx, V dilation, V branch_y) {
+    // image's Lees–Edwards velocity and the box's affine dilation (rate
+    // `dilation` in y) included. The row's constants come from `row`
+    // (radius_i, radius_j, image_vx, branch_y), read where they are used:
+    // GCC does not move loads for register pressure, and with 16 vector
+    // registers (AVX2) loading them all up front spills (BENCHMARKS.md).
+    template <class Row>
+    static V3 relative_velocity(const V3& vi, const V3& wi, const V3& vj, const V3& wj,
+                                const V3& n, V dilation, const Row& row) {
         V3 u = sub(vi, vj);
-        u.x = K::sub(u.x, image_vx);
-        u.y = K::fmadd(dilation, branch_y, u.y);
-        return sub(u, cross(add_scaled(scale(wi, ri), rj, wj), n));
+        u.x = K::sub(u.x, row.image_vx());
+        u.y = K::fmadd(dilation, row.branch_y(), u.y);
+        return sub(u, cross(add_scaled(scale(wi, row.radius_i()), row.radius_j(), wj), n));
     }
 
     // The exact local solve as a correction of the current impulse: `u` is
     // the relative velocity with every impulse (this contact's included)
     // applied, un = u . n. Returns the new impulse: normal part >= 0,
     // |tangential| <= mu normal, zero where the gap stays open; `pushing`
-    // says where it is not zero.
-    struct Update {
-        V3 impulse;
-        M pushing;
-    };
-    static Update update(const V3& impulse, const V3& u, V un, const V3& n, V gap_rate,
-                         V inv_a_normal, V inv_a_tangential, V friction) {
+    // is set where it is not zero. (An out parameter, not a returned pair:
+    // GCC copies a returned struct of AVX2 registers through integer
+    // registers.) The row supplies gap_rate, inv_a_normal, inv_a_tangential
+    // and friction.
+    template <class Row>
+    static V3 update(const V3& impulse, const V3& u, V un, const V3& n, const Row& row,
+                     M& pushing) {
         const V zero = K::set1(0.0), one = K::set1(1.0);
         const V rn_old = dot(impulse, n);
-        const V rn = K::fnmadd(K::add(un, gap_rate), inv_a_normal, rn_old);
-        V3 rt = sub(sub_scaled(impulse, rn_old, n), scale(sub_scaled(u, un, n), inv_a_tangential));
+        const V rn = K::fnmadd(K::add(un, row.gap_rate()), row.inv_a_normal(), rn_old);
+        V3 rt = sub(sub_scaled(impulse, rn_old, n),
+                    scale(sub_scaled(u, un, n), row.inv_a_tangential()));
         const V rt_norm2 = dot(rt, rt);
-        const V limit = K::mul(friction, rn);
+        const V limit = K::mul(row.friction(), rn);
         const M sliding = K::greater(rt_norm2, K::mul(limit, limit));
         // Unselected lanes may divide by zero; the selection drops them.
         rt = scale(rt, K::select(sliding, K::div(limit, K::sqrt(rt_norm2)), one));
-        const M pushing = K::greater(rn, zero);
+        pushing = K::greater(rn, zero);
         const V3 r = add_scaled(rt, rn, n);
-        return {{K::keep(pushing, r.x), K::keep(pushing, r.y), K::keep(pushing, r.z)}, pushing};
+        return {K::keep(pushing, r.x), K::keep(pushing, r.y), K::keep(pushing, r.z)};
     }
 
     // The overlap a contact would end the step with (gap before the step,
@@ -129,6 +123,9 @@ struct ContactKernel {
 struct ScalarKit {
     using V = double;
     using M = bool;
+    struct V3 {
+        V x, y, z;
+    };
     static V set1(double x) { return x; }
     static V add(V a, V b) { return a + b; }
     static V sub(V a, V b) { return a - b; }

@@ -25,6 +25,16 @@ struct ContactLaw {
     double inv_a_tangential;  // 1 / a_t
     double friction;          // Coulomb mu (static = dynamic)
 
+    // The law's constants as contact_kernel.hpp asks for them.
+    struct Row {
+        const ContactLaw& law;
+        double rate;
+        double gap_rate() const { return rate; }
+        double inv_a_normal() const { return law.inv_a_normal; }
+        double inv_a_tangential() const { return law.inv_a_tangential; }
+        double friction() const { return law.friction; }
+    };
+
     // The same local problem, written as a correction of the contact's
     // current impulse: `u` is the relative velocity with every impulse
     // (this contact's own included) applied. Because W is diagonal in the
@@ -39,9 +49,8 @@ struct ContactLaw {
         const K::V3 r = {impulse.x(), impulse.y(), impulse.z()};
         const K::V3 v = {u.x(), u.y(), u.z()};
         const K::V3 n = {normal.x(), normal.y(), normal.z()};
-        const K::V3 out = K::update(r, v, K::dot(v, n), n, gap_rate, inv_a_normal,
-                                    inv_a_tangential, friction)
-                              .impulse;
+        bool pushing;
+        const K::V3 out = K::update(r, v, K::dot(v, n), n, Row{*this, gap_rate}, pushing);
         return Vec3(out.x, out.y, out.z);
     }
 
