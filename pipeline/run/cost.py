@@ -33,10 +33,22 @@ seeds 13 and 14: 1e-4 cost 8.1 times the wall time of 1e-3, 0.91; 3e-4 cost
 2.3 times, 0.69). Since simulator 0.7 the shear steps' tolerance follows
 the strain per step (simconfig.shear_tolerance), 1e-4 at I = 5e-4; the
 preparation steps keep numerics.tolerance. The stress rule is costed as the
-table. The table has no friction dependence: the `full` profile's critical
-runs with 0.7.1 took 0.66-0.86 times this estimate at mu = 0.1, 0.71-1.31 at
-0.2 and 1.3-2.0 at 0.5, where the quasi-static steps run to max_sweeps
-(BENCHMARKS.md); once runs have finished, RateModel uses their rates.
+table.
+
+The table was measured at mu = 0.2; other frictions need more or fewer
+sweeps per step. FRICTION_FACTOR_BY_MU is the wall time of a whole run
+relative to mu = 0.2 in the quick profile's friction sweep (simulator 0.7.3,
+clean clone of cb3bd0b, 2026-12-22; 500 grains at I = 4.5e-3 and 5.2e-3,
+impulse rule 1e-3; each friction the mean of its equal-sphere and its
+polydisperse run): 38.9, 33.0, 30.0, 30.9, 36.6, 54.3 and 74.4 s at
+mu = 0, 0.05, 0.1, 0.2, 0.3, 0.5 and 1. The factor is applied at every I.
+The `full` profile's critical runs (simulator 0.7.1, 1000 grains, default
+numerics) give for the quasi-static runs, relative to mu = 0.2, 0.66-0.90
+at mu = 0.1 and 1.3-2.0 at mu = 0.5 (I = 5e-4 to 2e-3; 1.3 where every step
+ran to max_sweeps), against 0.97 and 1.76 here (BENCHMARKS.md). A
+two-material cell is costed with the factors of its two frictions,
+weighted by the share of the height each one fills. Once runs have
+finished, RateModel uses their rates.
 A longer step costs more per step (a wider candidate margin, more sweeps):
 above the table's dt_scale of 0.05 a step is estimated at
 (dt_scale / 0.05)**LONGER_STEP_EXPONENT times the table. `make bench`
@@ -70,6 +82,10 @@ DEFAULT_RATE_BY_INERTIA = ((5e-4, 1.0e-6), (1e-3, 1.4e-6), (2e-3, 1.8e-6), (5e-3
                            (1e-2, 3.1e-6), (3e-2, 3.4e-6), (5e-2, 2.5e-6), (1.3e-1, 2.0e-6),
                            (3.2e-1, 1.2e-6))
 TABLE_GRAINS = 1000
+TABLE_FRICTION = 0.2
+# (mu, cost relative to mu = 0.2), see above; linear in between, constant beyond.
+FRICTION_FACTOR_BY_MU = ((0.0, 1.257), (0.05, 1.068), (0.1, 0.969), (0.2, 1.0), (0.3, 1.183),
+                         (0.5, 1.757), (1.0, 2.408))
 SIZE_EXPONENT = 0.12
 TABLE_IMPULSE_TOLERANCE = 1e-3     # the simulator's default, which the table was measured with
 LOOSER_TOLERANCE_EXPONENT = 0.5
@@ -128,9 +144,30 @@ def numerics_factor(config):
     return step * (preparation * prepare + shear * sheared) / (preparation + shear)
 
 
+def friction_factor(config):
+    """Cost of a run's step relative to the table's friction (see above): one
+    friction, or two weighted by the heights of their materials."""
+    contact = config.get("contact", {})
+    lower = _friction_table(contact.get("friction", 0.0))
+    if contact.get("friction_upper") is None:
+        return lower
+    share = contact["interface"]  # the lower material's fraction of Ly
+    return share * lower + (1.0 - share) * _friction_table(contact["friction_upper"])
+
+
+def _friction_table(mu):
+    table = FRICTION_FACTOR_BY_MU
+    if mu <= table[0][0]:
+        return table[0][1]
+    for (m0, f0), (m1, f1) in zip(table, table[1:]):
+        if mu <= m1:
+            return f0 + (mu - m0) / (m1 - m0) * (f1 - f0)
+    return table[-1][1]
+
+
 def _default_for(run):
     return (default_rate(simconfig.imposed_inertia(run.config), run.config["grains"]["count"])
-            * numerics_factor(run.config))
+            * numerics_factor(run.config) * friction_factor(run.config))
 
 
 class RateModel:

@@ -44,6 +44,8 @@ KEY_TYPES = {
         "penetration_tolerance": FLOAT,
         "tolerance": FLOAT,
         "tolerance_strain_step": FLOAT,
+        "velocity_tolerance": FLOAT,
+        "residual_check_interval": INT,
         "max_sweeps": INT,
         "acceleration": STRING,
         "skin": FLOAT,

@@ -25,8 +25,9 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"drive", {"pressure", "inertia", "shear_rate", "strain", "transient"}},
         {"numerics",
          {"dt", "dt_scale", "stopping_rule", "stress_tolerance", "penetration_tolerance",
-          "tolerance", "tolerance_strain_step", "velocity_tolerance", "residual_check_interval", "max_sweeps", "acceleration", "skin",
-          "barostat_mass", "overlap_correction", "preparation_time", "threads"}},
+          "tolerance", "tolerance_strain_step", "velocity_tolerance", "residual_check_interval",
+          "max_sweeps", "acceleration", "skin", "barostat_mass", "overlap_correction",
+          "preparation_time", "threads"}},
         {"output", {"layers", "sample_strain", "checkpoint_seconds", "snapshot_strain", "contacts"}},
     };
     return keys;

@@ -12,12 +12,13 @@ from pipeline.run import cost
 FIXED = {"tolerance_strain_step": 0.0, "dt_scale": 0.05}
 
 
-def fake_run(set_name, inertia, grains=500, strain=4.0, numerics=FIXED):
-    """A run at the table's numerics unless `numerics` says otherwise ({}:
-    the simulator's defaults)."""
+def fake_run(set_name, inertia, grains=500, strain=4.0, numerics=FIXED,
+             contact={"friction": cost.TABLE_FRICTION}):
+    """A run at the table's numerics and friction unless `numerics` or
+    `contact` say otherwise ({}: the simulator's defaults)."""
     config = {"grains": {"count": grains, "radius_min": 1.0, "radius_max": 1.0},
               "drive": {"inertia": inertia, "strain": strain, "pressure": 1.0},
-              "numerics": dict(numerics)}
+              "numerics": dict(numerics), "contact": dict(contact)}
     return types.SimpleNamespace(set_name=set_name, config=config)
 
 
@@ -126,3 +127,33 @@ def test_an_unreadable_summary_is_left_out(tmp_path):
     model = cost.RateModel([(run, types.SimpleNamespace(final=folder))])
     assert model.measured == []
     assert model(run) == cost.default_rate(1e-3)
+
+
+def test_friction_scales_the_cost_of_a_step_as_measured():
+    """The table's friction costs the table; others its measured factors,
+    linear in between and constant beyond the measured range."""
+    model = cost.RateModel()
+    table = model(fake_run("friction", 5e-3))
+    assert table == pytest.approx(cost.default_rate(5e-3))
+    for mu, factor in cost.FRICTION_FACTOR_BY_MU:
+        assert model(fake_run("friction", 5e-3, contact={"friction": mu})) == pytest.approx(
+            factor * table)
+    (m0, f0), (m1, f1) = cost.FRICTION_FACTOR_BY_MU[-2:]
+    halfway = model(fake_run("friction", 5e-3, contact={"friction": (m0 + m1) / 2}))
+    assert halfway == pytest.approx((f0 + f1) / 2 * table)
+    beyond = model(fake_run("friction", 5e-3, contact={"friction": 2 * m1}))
+    assert beyond == pytest.approx(f1 * table)
+    # The measured sweep: more friction costs more above mu = 0.2.
+    assert model(fake_run("friction", 5e-3, contact={"friction": 0.5})) > 1.5 * table
+
+
+def test_a_two_material_cell_is_costed_by_the_heights_of_its_materials():
+    model = cost.RateModel()
+
+    def rate(contact):
+        return model(fake_run("systems", 5e-4, contact=contact))
+
+    lower, upper = rate({"friction": 0.1}), rate({"friction": 0.5})
+    cell = rate({"friction": 0.1, "friction_upper": 0.5, "interface": 0.7})
+    assert cell == pytest.approx(0.7 * lower + 0.3 * upper)
+    assert rate({"friction": 0.5, "friction_upper": 0.5, "interface": 0.3}) == pytest.approx(upper)
