@@ -43,7 +43,7 @@ SKIP_SETUP ?=
 # folder is configured afresh with them (its CMake cache is replaced).
 CMAKE_ARGS ?=
 
-.PHONY: all setup setup-build setup-python setup-test setup-paper setup-slurm configure sim build-all test test-cpp test-cpp-avx2 test-python soak bench numerics-study simulate analyse values figures paper status clean
+.PHONY: all setup setup-build setup-python setup-test setup-paper setup-slurm configure sim build-all test test-cpp test-cpp-avx2 test-python soak bench numerics-study simulate analyse values figures paper compare status clean
 
 all: sim
 
@@ -164,6 +164,12 @@ values: analyse
 
 figures: values
 	$(PYTHON) -m figures --results $(RESULTS) --profile $(PROFILE) --out $(FIG_OUT)
+
+# This reproduction's values.json against the committed reference of its
+# profile (pipeline/values/reference/), number by number in units of the
+# combined error; fails if any |z| > 3.
+compare: setup-python
+	$(PYTHON) -m pipeline compare --profile $(PROFILE) --results $(RESULTS)
 
 paper: setup-python setup-paper
 	$(PYTHON) -m paper.build_paper --values $(RESULTS)/$(PROFILE)/values.json --figures $(FIG_OUT) \

@@ -1,11 +1,12 @@
-"""Command line: ``python3 -m pipeline {run,status,cancel,analyse,values}``.
+"""Command line: ``python3 -m pipeline {run,status,cancel,analyse,values,compare}``.
 
-Exit status: 0 success; 1 a run failed, Slurm refused, or analysis could not
-finish; 2 bad input (unknown or malformed profile, missing simulator binary,
+Exit status: 0 success; 1 a run failed, Slurm refused, analysis could not
+finish, or `compare` found numbers beyond its threshold; 2 bad input (unknown or malformed profile, missing simulator binary,
 bad option); 3 the results folder is locked by another `pipeline run`;
 130 interrupted (rerun the same command to resume).
 """
 import argparse
+import json
 import os
 import pathlib
 import shutil
@@ -24,11 +25,13 @@ from .analysis import stage as analysis_stage
 from .analysis.profile_fits import FitError
 from .analysis.tables import TableError
 from .values import schema as values_schema
+from .values import compare as values_compare
 from .values import stage as values_stage
 from .values.paper_comparison import ComparisonError
 
 DEFAULT_BINARY = "build/bin/granular-shear"
 DEFAULT_RESULTS = "results"
+REFERENCE_DIR = pathlib.Path(__file__).resolve().parent / "values" / "reference"
 
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -110,7 +113,53 @@ def build_parser():
     values.add_argument("--skip-layers", type=int, default=values_stage.DEFAULT_SKIP_LAYERS,
                         help="layers left out of the profile fits on each side of each "
                              "interface (default: %(default)s)")
+    compare = commands.add_parser(
+        "compare", help="compare <results>/<profile>/values.json with the committed reference "
+                        "(pipeline/values/reference/<profile>.json), number by number")
+    compare.add_argument("--profile", default="quick", help="profile name (default: quick)")
+    compare.add_argument("--results", default=DEFAULT_RESULTS,
+                         help=f"results root (default: {DEFAULT_RESULTS})")
+    compare.add_argument("--values", default=None,
+                         help="values.json to compare (default: <results>/<profile>/values.json)")
+    compare.add_argument("--reference", default=None,
+                         help="reference (default: pipeline/values/reference/<profile>.json)")
+    compare.add_argument("--threshold", type=float, default=values_compare.DEFAULT_THRESHOLD,
+                         help="largest |z| that agrees (default: %(default)s)")
+    compare.add_argument("--write-reference", metavar="MADE_FROM", default=None,
+                         help="instead of comparing, write the values' numbers as the reference, "
+                              "MADE_FROM saying how they were made (e.g. 'clean clone of abc123')")
     return parser
+
+
+def command_compare(args):
+    values_path = pathlib.Path(args.values or pathlib.Path(args.results) / args.profile
+                               / "values.json")
+    reference_path = pathlib.Path(args.reference or REFERENCE_DIR / f"{args.profile}.json")
+    if not args.threshold > 0:
+        _error("--threshold must be > 0")
+        return EXIT_BAD_INPUT
+    try:
+        values = values_compare.load(values_path)
+        if args.write_reference is not None:
+            reference = values_compare.reference_from(values, args.write_reference)
+            reference_path.parent.mkdir(parents=True, exist_ok=True)
+            partial = reference_path.with_name(reference_path.name + ".partial")
+            partial.write_text(json.dumps(reference, indent=1, sort_keys=True) + "\n")
+            partial.replace(reference_path)
+            print(f"reference written to {reference_path} ({len(reference['numbers'])} numbers)")
+            return 0
+        reference = values_compare.load(reference_path)
+    except (OSError, ValueError) as error:
+        _error(f"compare: {error}")
+        return EXIT_BAD_INPUT
+    comparison = values_compare.compare(reference, values)
+    print(f"{values_path} against {reference_path}:")
+    for line in values_compare.report_lines(comparison, args.threshold):
+        print(line)
+    if not comparison.pulls:
+        _error("compare: no measured number in common")
+        return EXIT_BAD_INPUT
+    return EXIT_FAILED if comparison.beyond(args.threshold) else 0
 
 
 def command_values(args):
@@ -247,6 +296,8 @@ def _main(argv):
     args = build_parser().parse_args(argv)
     if args.command == "values":
         return command_values(args)
+    if args.command == "compare":
+        return command_compare(args)
     try:
         profile = load_profile(args.profile)
         runs = runsets.expand(profile, getattr(args, "only", None))
