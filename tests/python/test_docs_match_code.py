@@ -56,6 +56,15 @@ def test_every_make_variable_is_documented():
     assert missing == set()
 
 
+def test_every_make_target_is_documented():
+    makefile = (ROOT / "Makefile").read_text()
+    phony = re.search(r"^\.PHONY:(.*)$", makefile, flags=re.MULTILINE).group(1).split()
+    internal = {"all", "configure"}  # `make` alone, and the build's own first step
+    missing = {t for t in phony if t not in internal and f"make {t}" not in README}
+    assert len(phony) > 15
+    assert missing == set()
+
+
 def test_every_profile_has_a_row_and_no_row_names_a_missing_one():
     profiles = {p.stem for p in (ROOT / "pipeline" / "profiles").glob("*.toml")}
     table = section(README, "## The pipeline, profiles, figures and write-up")
