@@ -1,8 +1,9 @@
 """Command line: ``python3 -m pipeline {run,status,cancel,analyse,values,compare}``.
 
 Exit status: 0 success; 1 a run failed, Slurm refused, analysis could not
-finish, or `compare` found numbers beyond its threshold; 2 bad input (unknown or malformed profile, missing simulator binary,
-bad option); 3 the results folder is locked by another `pipeline run`;
+finish, or `compare` found numbers beyond its threshold; 2 bad input
+(unknown or malformed profile, missing simulator binary, bad option); 3 the results folder is locked by another `pipeline run`, or
+a local `run` finds some of its runs still queued or running under Slurm;
 130 interrupted (rerun the same command to resume).
 """
 import argparse
@@ -21,6 +22,7 @@ from .executors import status_view
 from .executors.local_executor import LocalExecutor
 from .executors.slurm_executor import SlurmExecutor, SlurmOptions
 from .executors.slurm_queue import SlurmError
+from .executors.slurm_state import FILE_NAME as SLURM_STATE_FILE
 from .analysis import stage as analysis_stage
 from .analysis.profile_fits import FitError
 from .analysis.tables import TableError
@@ -242,7 +244,40 @@ def _make_executor(args, profile, runs, version):
     return SlurmExecutor(args.binary, _profile_dir(args, profile), options, rate)
 
 
+def _runs_under_slurm(args, profile, runs, version):
+    """{hash: what Slurm does with it} for the runs of this invocation whose
+    latest Slurm task (slurm-jobs.json) is queued or running, and a warning
+    when there are recorded tasks but Slurm cannot be asked."""
+    profile_dir = _profile_dir(args, profile)
+    if not (profile_dir / SLURM_STATE_FILE).is_file():
+        return {}, None
+    try:
+        active = SlurmExecutor(args.binary, profile_dir, SlurmOptions(), cost.RateModel()).active()
+    except SlurmError as error:
+        return {}, (f"cannot ask Slurm about the tasks in {profile_dir / SLURM_STATE_FILE} "
+                    f"({error}); running locally as if none were left")
+    ours = {cache.run_hash(run.config, version) for run in runs}
+    return {digest: what for digest, what in active.items() if digest in ours}, None
+
+
 def _run_locked(args, profile, runs, version):
+    if args.executor == "local":
+        # A Slurm task may be writing a run's .partial folder: running it here
+        # too would resume the same folder twice.
+        try:
+            under_slurm, warning = _runs_under_slurm(args, profile, runs, version)
+        except ValueError as error:  # an unreadable state file
+            _error(str(error))
+            return EXIT_FAILED
+        if warning:
+            print(f"pipeline: warning: {warning}", file=sys.stderr)
+        if under_slurm:
+            example = next(iter(under_slurm.values()))
+            _error(f"{len(under_slurm)} run(s) of profile {profile.name} are still with Slurm "
+                   f"(e.g. {example}); a local run would start them a second time. Wait for "
+                   f"them (`pipeline run --executor slurm --wait`) or cancel them "
+                   f"(`pipeline cancel`), then run again")
+            return EXIT_LOCKED
     try:
         executor = _make_executor(args, profile, runs, version)
         result = runner.run_batch(runs, executor=executor, version=version,

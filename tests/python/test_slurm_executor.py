@@ -208,6 +208,37 @@ def test_second_invocation_while_queued_submits_nothing(slurm_cluster, tmp_path,
              60, "the held tasks to be cancelled")
 
 
+def test_a_local_run_refuses_runs_that_are_still_with_slurm(slurm_cluster, tmp_path,
+                                                            fake_binary):
+    """Slurm then local: the local runner must not start (and resume the
+    .partial folder of) a run whose Slurm task is queued or running."""
+    results = tmp_path / "results"
+    submitted = slurm_run(fake_binary, results, "--only", "friction", "--sbatch-arg=--hold")
+    assert submitted.returncode == 0, submitted.stderr
+    tasks = our_tasks(results)
+    before = run_dirs(results)
+    local = run_pipeline("run", "--profile", "smoke", "--only", "friction", "--executor",
+                         "local", "--binary", fake_binary, "--results", results)
+    assert local.returncode == 3, local.stderr
+    assert "4 run(s) of profile smoke are still with Slurm" in local.stderr
+    assert "pipeline cancel" in local.stderr
+    assert run_dirs(results) == before  # nothing started here
+    # Another set has no Slurm task: it runs locally.
+    other = run_pipeline("run", "--profile", "smoke", "--only", "critical", "--executor",
+                         "local", "--binary", fake_binary, "--results", results)
+    assert other.returncode == 0, other.stderr
+    cancelled = run_pipeline("cancel", "--profile", "smoke", "--only", "friction",
+                             "--binary", fake_binary, "--results", results)
+    assert cancelled.returncode == 0, cancelled.stderr
+    wait_for(lambda: not any(task.split("_")[0] in slurm("squeue", "--noheader", "--array",
+                                                         "--format=%F")
+                             for task in tasks), 60, "the held tasks to leave the queue")
+    # Once Slurm has them as ended (cancelled), the local run takes them.
+    again = run_pipeline("run", "--profile", "smoke", "--only", "friction", "--executor",
+                         "local", "--binary", fake_binary, "--results", results)
+    assert again.returncode == 0, again.stderr
+
+
 def test_sbatch_refusal_is_reported_and_nothing_is_recorded(slurm_cluster, tmp_path,
                                                             fake_binary):
     results = tmp_path / "results"
