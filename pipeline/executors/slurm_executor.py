@@ -5,8 +5,10 @@ with the time limit of the longest.  Each array task runs
 ``python3 -m pipeline.executors.slurm_task TASKS.json`` (slurm_task.py), which starts
 exactly the simulator command of the local executor (attempt.command) as a
 job step, with --resume when a checkpoint exists.  Every array asks for
-``--signal=TERM@120`` (the simulator checkpoints 120 s before the time limit)
-and ``--requeue`` (a preempted task is requeued and resumes).
+``--signal=TERM@120`` (the simulator checkpoints 120 s before the time limit;
+a quarter of a shorter limit, see warning_signal) and ``--requeue`` (a
+preempted task is requeued and resumes; a task that reaches its limit
+requeues itself, slurm_task.py).
 
 Files, under results/<profile>/:
   slurm-jobs.json            submissions and job ids (slurm_state.py)
@@ -28,7 +30,19 @@ from ..run.executor import ENDED, Executor, TaskStatus
 from .slurm_state import SlurmState
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
-WARNING_SIGNAL = "TERM@120"
+# The simulator's warning before a task's time limit: 120 s, or a quarter of
+# a shorter limit (a debug partition's minute), at least 10 s.
+WARNING_LEAD_SECONDS = 120
+WARNING_LEAD_FRACTION = 0.25
+MIN_WARNING_LEAD_SECONDS = 10
+
+
+def warning_signal(wall):
+    """sbatch --signal for a task of wall time `wall` (HH:MM:SS)."""
+    limit = cost.parse_hms(wall)
+    lead = min(WARNING_LEAD_SECONDS,
+               max(MIN_WARNING_LEAD_SECONDS, int(WARNING_LEAD_FRACTION * limit)))
+    return f"TERM@{lead}"
 
 
 @dataclasses.dataclass
@@ -132,7 +146,7 @@ class SlurmExecutor(Executor):
             f"{shlex.quote(str(tasks_file))}\n")
         command = ["sbatch", "--parsable", f"--job-name={name}", f"--array=0-{len(jobs) - 1}",
                    f"--time={wall}", f"--mem={mem}", f"--cpus-per-task={self.options.threads}",
-                   "--ntasks=1", f"--signal={WARNING_SIGNAL}", "--requeue", "--open-mode=append",
+                   "--ntasks=1", f"--signal={warning_signal(wall)}", "--requeue", "--open-mode=append",
                    f"--output={self.jobs_folder / 'logs'}/%A_%a.out"]
         if self.options.partition:
             command.append(f"--partition={self.options.partition}")

@@ -5,9 +5,15 @@ It picks its run by SLURM_ARRAY_TASK_ID, decides fresh or --resume *now*
 the same simulator command as the local executor as a job step (srun),
 because ``--signal=TERM@120`` signals job steps, not the batch script.
 
-When the simulator stopped with a checkpoint (exit 3) while the job is
-still RUNNING and this script got no SIGTERM itself, the signal was the
-time-limit warning: the task requeues itself, and its next start resumes.
+When the simulator stopped with a checkpoint (exit 3), the task requeues
+itself, and its next start resumes, in two cases:
+- the job is still RUNNING and this script got no SIGTERM itself: the
+  signal was the time-limit warning (`--signal`, sent to job steps only);
+- the job has reached its time limit (Slurm's reason "TimeLimit", the job
+  COMPLETING): at the limit Slurm signals the batch script as well, and the
+  simulator had no warning early enough (a limit shorter than the warning's
+  lead, or Slurm's ~1-minute resolution). `scontrol requeue` still works on
+  the completing job (measured on the one-node cluster of the tests).
 A cancelled (scancel) or preempted task is not requeued by us: scancel
 means stop, and Slurm requeues preempted jobs itself (--requeue).
 """
@@ -26,12 +32,23 @@ MAX_REQUEUES = 50
 
 
 def _own_state(job_id):
+    """(state, reason) of this job as squeue has them, ("", "") if unknown."""
     try:
-        done = subprocess.run(["squeue", "--noheader", f"--jobs={job_id}", "--format=%T"],
+        done = subprocess.run(["squeue", "--noheader", f"--jobs={job_id}", "--format=%T|%r"],
                               capture_output=True, text=True, timeout=60)
     except (OSError, subprocess.TimeoutExpired):
-        return ""
-    return done.stdout.strip()
+        return "", ""
+    state, _, reason = done.stdout.strip().partition("|")
+    return state, reason
+
+
+def should_requeue(returncode, signalled, state, reason, requeued_before):
+    """Whether a task whose simulator ended with `returncode` continues in a
+    requeued slice (see the module text)."""
+    if returncode != attempt.EXIT_STOPPED_RESUMABLE or requeued_before >= MAX_REQUEUES:
+        return False
+    warned = not signalled and state == "RUNNING"
+    return warned or reason == "TimeLimit"
 
 
 def main(argv):
@@ -72,10 +89,10 @@ def main(argv):
     print(f"simulator exit status {returncode}", flush=True)
 
     requeued_before = int(os.environ.get("SLURM_RESTART_COUNT", "0") or 0)
-    if (returncode == attempt.EXIT_STOPPED_RESUMABLE and not signalled
-            and requeued_before < MAX_REQUEUES and _own_state(job_id) == "RUNNING"):
-        print("time-limit warning: requeueing this task to continue from the checkpoint",
-              flush=True)
+    state, reason = _own_state(job_id)
+    if should_requeue(returncode, bool(signalled), state, reason, requeued_before):
+        why = "time limit reached" if reason == "TimeLimit" else "time-limit warning"
+        print(f"{why}: requeueing this task to continue from the checkpoint", flush=True)
         subprocess.call(["scontrol", "requeue", job_id])
     return returncode
 

@@ -13,6 +13,9 @@ Knobs (environment variables):
   FAKE_GS_FAIL_WHEN    "section.key=value": fail (exit 1) after 2 samples
                        when the config has that value
   FAKE_GS_INVOCATIONS  file to which every simulation start appends one line
+  FAKE_GS_IGNORE_TERMS number of SIGTERMs to ignore before stopping (default
+                       0): 1 sleeps through a time-limit warning, so that the
+                       task runs into the limit itself
 """
 import argparse
 import json
@@ -45,8 +48,14 @@ class ConfigError(Exception):
     pass
 
 
+ignored_terms = 0
+
+
 def request_stop(signum, frame):
-    global stop_requested
+    global stop_requested, ignored_terms
+    if signum == signal.SIGTERM and ignored_terms < int(os.environ.get("FAKE_GS_IGNORE_TERMS", "0")):
+        ignored_terms += 1
+        return
     stop_requested = True
 
 

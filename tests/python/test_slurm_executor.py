@@ -307,3 +307,40 @@ def test_time_limit_warning_checkpoints_and_the_requeued_task_resumes(slurm_clus
     assert len(headers) == 2 and headers[-1].endswith("--threads=2 --resume")
     assert "exit status 3" in log.read_text()
     assert cache.state_of(cache.RunPaths(log.parent, digest)) == cache.DONE
+
+
+def test_a_task_that_reaches_its_time_limit_requeues_and_resumes(slurm_cluster, tmp_path,
+                                                                 fake_binary, smoke_copy):
+    """A real one-minute limit. The fake sleeps through the warning (its first
+    SIGTERM) and needs two minutes, so the task runs into the limit: Slurm
+    signals the step and the batch script, the fake checkpoints, and the task
+    requeues itself. One system only, to keep the test short."""
+    profile = smoke_copy(("[sets.systems.B]\nfriction = 0.1\nfriction_upper = 0.2\n"
+                          "interface = 0.7\n\n[sets.systems.C]\nfriction = 0.1\n"
+                          "friction_upper = 0.5\ninterface = 0.5\n", ""))
+    results = tmp_path / "results"
+    env = {"FAKE_GS_SLEEP": "4.0", "FAKE_GS_IGNORE_TERMS": "1"}
+    submitted = slurm_run(fake_binary, results, "--only", "systems", "--time", "00:01:00",
+                          env=env, profile=profile)
+    assert submitted.returncode == 0, submitted.stderr
+    state = SlurmState(results / "smoke")
+    assert "--signal=TERM@15" in state.submissions[0]["sbatch"]  # a quarter of the minute
+    task = our_tasks(results)[0]
+    array_id = task.split("_")[0]
+    task_log = results / "smoke" / "slurm" / "logs" / f"{task}.out"
+    wait_for(lambda: task_log.is_file() and "time limit reached: requeueing" in
+             task_log.read_text(), 200, "the task to reach its limit and requeue itself")
+    # Slurm makes a requeued job eligible only later; start every one now, and
+    # again whenever another slice is requeued, until the runs are done.
+    digests = state.submissions[0]["tasks"]
+
+    def all_done():
+        for job in slurm("squeue", "--noheader", "--array", "--states=PENDING",
+                         f"--jobs={array_id}", "--format=%A").split():
+            subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now"])
+        return all(cache.state_of(cache.RunPaths(results / "smoke" / "systems", d)) == cache.DONE
+                   for d in digests)
+
+    wait_for(all_done, 300, "the requeued task to finish")
+    log = results / "smoke" / "systems" / f"{digests[0]}.log"
+    assert "--resume" in log.read_text() and "exit status 3" in log.read_text()
