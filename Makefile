@@ -9,7 +9,9 @@ PYTHON ?= /usr/bin/python3
 BUILD_DIR ?= build
 BIN := $(BUILD_DIR)/bin/granular-shear
 RESULTS ?= results
-FIG_OUT ?= figures/out
+# One folder per profile, so that figures of two profiles never mix and
+# `make paper PROFILE=p` typesets p's own.
+FIG_OUT ?= figures/out/$(PROFILE)
 # `make simulate EXECUTOR=slurm SLURM_ARGS="--partition P --account A"` hands
 # the runs to Slurm and waits for them (see README, "Running on a cluster").
 EXECUTOR ?= local

@@ -1,7 +1,7 @@
 """Figures of the reproduction of T. Unger, *Collective rheology in quasi
 static shear flow of granular media*.
 
-``/usr/bin/python3 -m figures --results R --profile P --out figures/out``
+``/usr/bin/python3 -m figures --results R --profile P --out figures/out/P``
 reads ``R/P/tables/`` and ``R/P/values.json`` (written by
 ``python3 -m pipeline values``) and draws ``figNN_<name>.{pdf,png}``: the
 paper's eleven figures, fig12 (the linear nonlocal model) and fig13 (linear and

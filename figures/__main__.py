@@ -1,6 +1,6 @@
 """Draw every figure from the analysis tables and values.json.
 
-    /usr/bin/python3 -m figures --results results --profile quick --out figures/out
+    /usr/bin/python3 -m figures --results results --profile quick [--out figures/out/quick]
 
 Exit status 2 with a one-line message if a table or values.json is missing
 or malformed; any other failure is an error with its traceback.
@@ -24,7 +24,8 @@ def parse_args(argv):
     p = argparse.ArgumentParser(prog="python3 -m figures", description=__doc__.split("\n\n")[0])
     p.add_argument("--results", default="results", help="results root (default: results)")
     p.add_argument("--profile", default="quick", help="run profile (default: quick)")
-    p.add_argument("--out", default="figures/out", help="output folder (default: figures/out)")
+    p.add_argument("--out", default=None,
+                   help="output folder (default: figures/out/<profile>)")
     p.add_argument("--only", action="append", default=None, metavar="figNN",
                    help="draw only the figures whose name starts with this (repeatable)")
     return p.parse_args(argv)
@@ -41,9 +42,14 @@ def load_values(results, profile) -> dict:
     return values
 
 
+def output_folder(out, profile) -> Path:
+    """--out, or figures/out/<profile name>: one folder per profile."""
+    return Path(out) if out else Path("figures/out") / Path(profile).stem
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    out_dir = Path(args.out)
+    out_dir = output_folder(args.out, args.profile)
     try:
         ctx = Context(tables=load_tables(args.results, args.profile),
                       values=load_values(args.results, args.profile))

@@ -2,7 +2,7 @@
 """Build the write-up: generate its inputs, run latexmk, check the log.
 
     /usr/bin/python3 -m paper.build_paper --values results/quick/values.json \
-        --figures figures/out --profiles pipeline/profiles --profile quick \
+        --figures figures/out/quick --profiles pipeline/profiles --profile quick \
         --build paper/build
 
 takes the arguments of make_variables.py, plus ``--tex`` (default

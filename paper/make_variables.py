@@ -1,7 +1,7 @@
 """Typeset every input of the write-up that depends on results.
 
     /usr/bin/python3 -m paper.make_variables --values results/quick/values.json \
-        --figures figures/out --profiles pipeline/profiles --profile quick \
+        --figures figures/out/quick --profiles pipeline/profiles --profile quick \
         --build paper/build
 
 reads values.json (written and schema-checked by ``python3 -m pipeline
@@ -18,7 +18,7 @@ paths into the build folder
     fluidity_table.tex                      both models beside the simulation (pulls)
     provenance.tex        profile, git describe, date, run statistics
     figures_list.tex      \\FigureEntry{NN}{file}{display name} per figure
-    figures/              copies of figures/out/figNN_*.pdf
+    figures/              copies of figures/out/<profile>/figNN_*.pdf
 
 It computes nothing: a key that is not in values.json is an error (KeyError,
 exit status 2); a null prints as n/a.  Formatting: paper/texformat.py.
