@@ -465,8 +465,8 @@ SolveStats ContactSolver::solve(ShearedCell& cell, Grains& grains, const Barosta
     if (stop.rule == StoppingRule::Velocity) strip_residual_.assign(schedule_.strips, ContactResidual{});
     SolveStats stats;
     double box = cell.Ly_rate;  // before the bound: the barostat's own velocity
-    run_sweep_team(threads_, wait_passively_, [&](int me, int team, SpinBarrier& barrier) {
-        sweep_until_converged(plan, me, team, barrier, stats, box);
+    run_sweep_team(threads_, wait_passively_, [&](SweepTeam& team) {
+        sweep_until_converged(plan, team, stats, box);
     });
     cell.Ly_rate = bounded_box_rate(box, barostat);
     if (use_blocks_) blocks_.store_impulses(rows_, build_team_);
@@ -495,9 +495,8 @@ void ContactSolver::start_conjugate_gradient(bool per_strip_moves, int grain_thr
 // overlap check). The strip sums are kept in two buffers by sweep parity: a
 // buffer is rewritten two sweeps later, after barriers that every thread
 // passes only once it has read it.
-void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int team,
-                                          SpinBarrier& barrier, SolveStats& stats,
-                                          double& box_out) {
+void ContactSolver::sweep_until_converged(const SweepPlan& plan, SweepTeam& team,
+                                          SolveStats& stats, double& box_out) {
     // The box's velocity follows the impulses (box); the contacts see it
     // within its bound (Ly_rate). Without a bound the two are the same number.
     double box = box_out;
@@ -524,8 +523,8 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
         SweepSums* sums = strip_sums_.data() + (s % 2) * strips;
         for (int q = 0; q < parities; ++q) {
             const int parity = forward ? q : parities - 1 - q;
-            sweep_half(plan, parity, q == 0, forward, move, beta, Ly_rate, sums, me, team);
-            barrier.arrive_and_wait();
+            sweep_half(plan, parity, q == 0, forward, move, beta, Ly_rate, sums, team);
+            team.wait();
             double d_syy = 0.0;
             for (int strip = parity; strip < strips; strip += parities) {
                 d_syy += sums[strip].d_syy;
@@ -539,7 +538,7 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
         // reduced in strip order (the same numbers for any team).
         const double dilation_rate = Ly_rate / plan.Ly;
         if (monitor.overlap_check_due()) {
-            measure_strips(strip_check_, me, team, barrier, [&](int strip) {
+            team.measure_strips(strip_check_, [&](int strip) {
                 return verify_strip(strip, dilation_rate, plan.dt, plan.stop.penetration_tolerance);
             });
             double worst = 0.0;
@@ -547,7 +546,7 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
             monitor.overlap_checked(worst);
         }
         if (monitor.residual_check_due()) {
-            measure_strips(strip_residual_, me, team, barrier, [&](int strip) {
+            team.measure_strips(strip_residual_, [&](int strip) {
                 return strip_residual(strip, motion_.data(), dilation_rate, use_blocks_, nullptr);
             });
             ContactResidual total_residual;
@@ -558,7 +557,7 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
         }
         conjugate.end_sweep(total);
     }
-    if (me == 0) {
+    if (team.lead()) {
         stats = monitor.stats();
         box_out = box;
     }
@@ -572,13 +571,10 @@ void ContactSolver::sweep_until_converged(const SweepPlan& plan, int me, int tea
 // half only grains no strip of the other parity touches (trail) are left.
 // A grain no row touches never changes, and its direction stays zero.
 void ContactSolver::sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward,
-                               bool move, double beta, double Ly_rate, SweepSums* sums, int me,
-                               int team) {
-    const int parities = schedule_.parities();
+                               bool move, double beta, double Ly_rate, SweepSums* sums,
+                               const SweepTeam& team) {
     const double dilation_rate = Ly_rate / plan.Ly;
-    const auto [first, last] = share(schedule_.strips / parities, me, team);
-    for (int t = first; t < last; ++t) {
-        const int strip = parity + parities * t;
+    team.for_my_strips_of_parity(schedule_.strips, parity, schedule_.parities(), [&](int strip) {
         if (move && plan.per_strip_moves) {
             const StripGrains& sg = strip_grains_;
             const std::vector<int32_t>& list = lead ? sg.lead : sg.trail;
@@ -592,7 +588,7 @@ void ContactSolver::sweep_half(const SweepPlan& plan, int parity, bool lead, boo
                                 motion_.data())
                 : sweep_strip(strip, forward, beta, dilation_rate, plan.dt,
                               plan.stop.penetration_tolerance, plan.track_overlap);
-    }
+    });
 }
 
 double ContactSolver::fixed_point_residual(const ShearedCell& cell, const Grains& grains) const {

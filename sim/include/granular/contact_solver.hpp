@@ -24,7 +24,7 @@
 #include "granular/neighbor_search.hpp"
 #include "granular/row_blocks.hpp"
 #include "granular/sheared_cell.hpp"
-#include "granular/spin_barrier.hpp"
+#include "granular/sweep_team.hpp"
 #include "granular/sweep_schedule.hpp"
 #include "granular/thread_policy.hpp"
 #include "granular/thread_share.hpp"
@@ -106,20 +106,11 @@ private:
     // Sweeps until the monitor stops them (thread `me` of `team`), from the
     // box velocity `box` (before its bound); thread 0 writes the statistics
     // and the final box velocity.
-    void sweep_until_converged(const SweepPlan& plan, int me, int team, SpinBarrier& barrier,
-                               SolveStats& stats, double& box);
-    // out[strip] = measure(strip) for this thread's share of the strips, then
-    // the team's barrier: afterwards every thread may read all of `out`.
-    template <class T, class Measure>
-    void measure_strips(std::vector<T>& out, int me, int team, SpinBarrier& barrier,
-                        Measure measure) const {
-        const auto [first, last] = share(schedule_.strips, me, team);
-        for (int strip = first; strip < last; ++strip) out[strip] = measure(strip);
-        barrier.arrive_and_wait();
-    }
-    // This thread's strips of one parity, with their sums into `sums`.
+    void sweep_until_converged(const SweepPlan& plan, SweepTeam& team, SolveStats& stats,
+                               double& box);
+    // This member's strips of one parity, with their sums into `sums`.
     void sweep_half(const SweepPlan& plan, int parity, bool lead, bool forward, bool move,
-                    double beta, double Ly_rate, SweepSums* sums, int me, int team);
+                    double beta, double Ly_rate, SweepSums* sums, const SweepTeam& team);
     SweepSums sweep_strip(int strip, bool forward, double beta, double dilation_rate, double dt,
                           double penetration_tolerance, bool track_overlap);
     // The rows first, first + step, ... up to stop (exclusive) of one strip.
