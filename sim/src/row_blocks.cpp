@@ -184,32 +184,37 @@ SweepSums RowBlocks::sweep(int strip, bool forward, bool conjugate, bool track_o
 namespace {
 
 // The few vector operations the kernel needs, once per instruction set, so
-// that the kernel below is written once. `M` is a lane mask.
+// that the kernel below is written once. `M` is a lane mask. The operations
+// that differ between the instruction sets only by their intrinsics' prefix
+// (_mm512, _mm256) are written once, here:
+#define GRANULAR_LANE_ARITHMETIC(P, width)                                         \
+    struct V3 {                                                                    \
+        V x, y, z;                                                                 \
+    };                                                                             \
+    static constexpr int kWidth = width;                                           \
+    static V load(const double* p) { return P##_load_pd(p); }                     \
+    static void store(double* p, V a) { P##_store_pd(p, a); }                     \
+    static void to_array(V a, double* out) { P##_storeu_pd(out, a); }            \
+    static V set1(double x) { return P##_set1_pd(x); }                            \
+    static V add(V a, V b) { return P##_add_pd(a, b); }                           \
+    static V sub(V a, V b) { return P##_sub_pd(a, b); }                           \
+    static V mul(V a, V b) { return P##_mul_pd(a, b); }                           \
+    static V div(V a, V b) { return P##_div_pd(a, b); }                           \
+    static V sqrt(V a) { return P##_sqrt_pd(a); }                                 \
+    static V max(V a, V b) { return P##_max_pd(a, b); }                           \
+    static V fmadd(V a, V b, V c) { return P##_fmadd_pd(a, b, c); }   /* a b + c */ \
+    static V fmsub(V a, V b, V c) { return P##_fmsub_pd(a, b, c); }   /* a b - c */ \
+    static V fnmadd(V a, V b, V c) { return P##_fnmadd_pd(a, b, c); } /* c - a b */
+
 #if GRANULAR_ROW_BLOCKS == 8
 struct Lanes {
     using V = __m512d;
     using M = __mmask8;
-    struct V3 {
-        V x, y, z;
-    };
-    static constexpr int kWidth = 8;
-    static V load(const double* p) { return _mm512_load_pd(p); }
-    static void store(double* p, V a) { _mm512_store_pd(p, a); }
-    static V set1(double x) { return _mm512_set1_pd(x); }
-    static V add(V a, V b) { return _mm512_add_pd(a, b); }
-    static V sub(V a, V b) { return _mm512_sub_pd(a, b); }
-    static V mul(V a, V b) { return _mm512_mul_pd(a, b); }
-    static V div(V a, V b) { return _mm512_div_pd(a, b); }
-    static V sqrt(V a) { return _mm512_sqrt_pd(a); }
-    static V max(V a, V b) { return _mm512_max_pd(a, b); }
+    GRANULAR_LANE_ARITHMETIC(_mm512, 8)
     static V abs(V a) { return _mm512_abs_pd(a); }
-    static V fmadd(V a, V b, V c) { return _mm512_fmadd_pd(a, b, c); }    // a b + c
-    static V fmsub(V a, V b, V c) { return _mm512_fmsub_pd(a, b, c); }    // a b - c
-    static V fnmadd(V a, V b, V c) { return _mm512_fnmadd_pd(a, b, c); }  // c - a b
     static M greater(V a, V b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
     static V select(M m, V yes, V no) { return _mm512_mask_blend_pd(m, no, yes); }
     static V keep(M m, V a) { return _mm512_maskz_mov_pd(m, a); }
-    static void to_array(V a, double* out) { _mm512_storeu_pd(out, a); }
 };
 
 // Velocity and spin of eight grains at once: each grain's entry is one
@@ -269,27 +274,11 @@ inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m512d v[3
 struct Lanes {
     using V = __m256d;
     using M = __m256d;
-    struct V3 {
-        V x, y, z;
-    };
-    static constexpr int kWidth = 4;
-    static V load(const double* p) { return _mm256_load_pd(p); }
-    static void store(double* p, V a) { _mm256_store_pd(p, a); }
-    static V set1(double x) { return _mm256_set1_pd(x); }
-    static V add(V a, V b) { return _mm256_add_pd(a, b); }
-    static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
-    static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
-    static V div(V a, V b) { return _mm256_div_pd(a, b); }
-    static V sqrt(V a) { return _mm256_sqrt_pd(a); }
-    static V max(V a, V b) { return _mm256_max_pd(a, b); }
+    GRANULAR_LANE_ARITHMETIC(_mm256, 4)
     static V abs(V a) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), a); }
-    static V fmadd(V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); }
-    static V fmsub(V a, V b, V c) { return _mm256_fmsub_pd(a, b, c); }
-    static V fnmadd(V a, V b, V c) { return _mm256_fnmadd_pd(a, b, c); }
     static M greater(V a, V b) { return _mm256_cmp_pd(a, b, _CMP_GT_OQ); }
     static V select(M m, V yes, V no) { return _mm256_blendv_pd(no, yes, m); }
     static V keep(M m, V a) { return _mm256_and_pd(a, m); }
-    static void to_array(V a, double* out) { _mm256_storeu_pd(out, a); }
 };
 
 // The doubles at `offset` and `offset` + 1 of four grains' entries into
@@ -346,6 +335,7 @@ inline void scatter_grains(GrainMotion* a, const int32_t* idx, const __m256d v[3
     scatter_lanes(a, kMotionSpin, idx, w[0], w[1], w[2], lanes);
 }
 #endif
+#undef GRANULAR_LANE_ARITHMETIC
 
 using V = Lanes::V;
 using L = Lanes;
