@@ -1,14 +1,22 @@
-"""What both models of the two-material cell share: the cell's geometry
-(interface inside (0, Ly)), layer widths and interval overlaps on [0, Ly],
-reading numbers and materials out of critical.json-like dicts, and the
-Monte-Carlo statistic {mean: nominal, err: half the central 68 % width} of
-their predictions.  Used by ``nonlocal_model`` and ``fluidity_model``.
+"""What both models of the two-material cell share: the grain diameter and
+the Monte-Carlo seed, the cell's geometry (interface inside (0, Ly)), layer
+widths and interval overlaps on [0, Ly], a measured input with its error,
+the critical.json material of a friction, the Monte-Carlo statistic {mean:
+nominal, err: half the central 68 % width} of their predictions, and the
+scan-then-refine minimisation of their joint calibrations.  Used by
+``nonlocal_model`` and ``fluidity_model``.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from scipy import optimize
+
+from ..analysis.measured import finite, mean_and_err
+
+DIAMETER = 2.0              # monodisperse grains of radius 1: lengths over d use d = 2
+DEFAULT_SEED = 20110606     # fixed: the models' Monte Carlo is reproducible bit for bit
 
 
 def check_geometry(y_int, Ly):
@@ -23,6 +31,13 @@ def overlap(a, b, lo, hi):
     return np.clip(np.minimum(b, hi) - np.maximum(a, lo), 0.0, None)
 
 
+def lower_length(a, b, y_int, Ly):
+    """Length of the layer [a, b] inside the lower material [0, y_int), with the
+    periodic images of the lower material below 0 and above Ly."""
+    return (overlap(a, b, 0.0, y_int) + overlap(a, b, Ly, Ly + y_int)
+            + overlap(a, b, -Ly, -Ly + y_int))
+
+
 def layer_width(y, Ly):
     y = np.asarray(y, dtype=float)
     if y.size >= 2:
@@ -33,17 +48,6 @@ def layer_width(y, Ly):
     return float(Ly) / max(y.size, 1)
 
 
-def as_number(x):
-    """float(x) or NaN for anything that is not a finite-able number."""
-    try:
-        if isinstance(x, bool):
-            return float("nan")
-        v = float(x)
-    except (TypeError, ValueError):
-        return float("nan")
-    return v
-
-
 def mc_stat(nominal, samples, min_valid=10):
     """{'mean': nominal, 'err': half width of the central 68 % of the valid samples}.
 
@@ -51,26 +55,41 @@ def mc_stat(nominal, samples, min_valid=10):
     ell runs away to infinity as mu_eff approaches the upper end of its window,
     which gives long tails; for Gaussian samples both are the same.
     """
-    nominal = as_number(nominal)
     s = np.asarray(samples, dtype=float).ravel()
     s = s[np.isfinite(s)]
-    err = float("nan")
+    err = None
     if s.size >= min_valid:
         p16, p84 = np.percentile(s, [15.865, 84.135])
         err = float(0.5 * (p84 - p16))
-    return {"mean": nominal if math.isfinite(nominal) else None,
-            "err": err if math.isfinite(err) else None}
+    return {"mean": float(nominal) if finite(nominal) else None, "err": err}
+
+
+def measured_pair(rec, what):
+    """(mean, err) of a measured record {"mean", "err"}; ValueError unless both
+    are finite and err > 0."""
+    mean, err = mean_and_err(rec)
+    if not (math.isfinite(mean) and math.isfinite(err) and err > 0):
+        raise ValueError(f"{what} needs a finite mean and a positive error, got {rec!r}")
+    return mean, err
 
 
 def find_material(materials, friction):
-    """The critical.json entry whose friction equals `friction` (numerically)."""
-    f = as_number(friction)
-    if not math.isfinite(f) or not isinstance(materials, dict):
-        return None
-    for key, entry in materials.items():
-        cand = as_number(entry.get("friction")) if isinstance(entry, dict) else float("nan")
-        if not math.isfinite(cand):
-            cand = as_number(key)
-        if math.isfinite(cand) and abs(cand - f) <= 1e-9 * max(1.0, abs(f)):
-            return entry if isinstance(entry, dict) else None
-    return None
+    """The critical.json entry whose "friction" equals `friction` (numerically);
+    ValueError if there is none."""
+    for entry in materials.values():
+        if abs(float(entry["friction"]) - friction) <= 1e-9 * max(1.0, abs(friction)):
+            return entry
+    raise ValueError(f"no critical.json material with friction {friction!r}")
+
+
+def minimise_on_grid(cost, grid, xatol):
+    """(x, cost(x), at_bound) of the smallest cost: the best point of a scan
+    over `grid`, refined by a bounded Brent search between its two neighbours.
+    ``at_bound`` flags a best grid point at either end (the minimum may lie
+    outside the grid)."""
+    values = np.array([cost(x) for x in grid])
+    i = int(np.argmin(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    best = optimize.minimize_scalar(cost, bounds=(lo, hi), method="bounded",
+                                    options={"xatol": xatol})
+    return float(best.x), float(best.fun), i in (0, len(grid) - 1)

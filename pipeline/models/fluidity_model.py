@@ -34,7 +34,7 @@ Contents
 * ``solve_cell``                           finite-volume steady state for given A and I_glob
 * ``calibrate_A`` / ``calibrate_A_global`` the one free constant
 * ``lever_rule``                           parameter-free tau from a measured profile and mu(I)
-* ``predict``                              the values-stage API (null entries and notes, never raises)
+* ``predict``                              the values stage's API (bad inputs raise)
 """
 from __future__ import annotations
 
@@ -43,26 +43,32 @@ import tomllib
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, optimize
+from scipy import optimize
 
+from ..analysis.extrapolate import fit_line
 from ..analysis.measured import chi2, jsonable, mean_and_err
 from ..analysis.profile_fits import FitError, fit_system
 from ..run.profile import PROFILE_DIR
-from . import cell, nonlocal_model
+from . import cell, finite_volume, nonlocal_model
+from .cell import DEFAULT_SEED, DIAMETER, mc_stat
 
-DIAMETER = nonlocal_model.DIAMETER      # monodisperse grains of radius 1: I uses d = 2
+try:                                    # SciPy >= 1.12
+    from scipy.optimize import isotonic_regression as _scipy_isotonic_regression
+except ImportError:                     # Debian 12's SciPy 1.10: the pooling below
+    _scipy_isotonic_regression = None
+
 # finite-volume cells over Ly: a multiple of the 30 (quick) and 40 (paper)
 # layers, and of 10, so interfaces at 0.5 Ly and 0.7 Ly fall on cell faces;
 # h = Ly/480 ~ 0.14 grain radii in the quick box resolves the shortest decay
 # length ell/sqrt(mu_up - tau) down to A ~ 0.05
 N_CELLS = 480
 DEFAULT_SAMPLES = 100                   # Monte-Carlo draws (each re-calibrates A twice)
-DEFAULT_SEED = nonlocal_model.DEFAULT_SEED
 # search range of log10(A) in the calibrations: the linear model's ell ~ 0.4 d
 # (NONLOCAL_MODEL.md section 8) sits well inside; below ~0.03 the grid no longer resolves ell
 LOG_A_RANGE = (-1.5, 1.5)
 GLOBAL_SCAN_POINTS = 31                 # coarse scan of log10(A) before the joint-fit refinement
-NEWTON_TOL = 1e-11                      # max |residual| at convergence, relative to the largest term
+NEWTON_TOL = 1e-11                      # max |cell residual| at convergence, relative to the largest term
+MEAN_TOL = 1e-13                        # max |mean(I)/I_glob - 1| at convergence
 NEWTON_MAX_STEPS = 60
 CONTINUATION_STEPS = 12                 # geometric ramp of I_glob when Newton fails from the linear guess
 LIMIT_INERTIA_FACTOR = 1e-6             # "I_glob -> 0": this fraction of the profile's I_glob
@@ -91,10 +97,17 @@ class LocalRheology:
     Below the first measured point this is the straight line from the fitted
     ``mu_crit`` (the I -> 0 extrapolation of the critical series) to that point;
     above the last point the last segment is continued.  Negative I (only seen
-    by Newton iterates) continues the first segment.
+    by Newton iterates) continues the first segment.  Both node sequences must
+    increase strictly (every segment has a finite, positive slope).
     """
     inertia: np.ndarray
     mu: np.ndarray
+
+    def __post_init__(self):
+        if self.inertia.size < 2 or self.inertia.size != self.mu.size:
+            raise ValueError("mu(I) needs at least two nodes, as many I as mu")
+        if not (np.all(np.diff(self.inertia) > 0) and np.all(np.diff(self.mu) > 0)):
+            raise ValueError(f"mu(I) nodes must increase strictly: I={self.inertia}, mu={self.mu}")
 
     @property
     def mu_crit(self) -> float:
@@ -120,16 +133,9 @@ class LocalRheology:
         s = (self.mu[j + 1] - self.mu[j]) / (self.inertia[j + 1] - self.inertia[j])
         return np.where(tau > self.mu[0], self.inertia[j] + (tau - self.mu[j]) / s, 0.0)
 
-    def inertia_slope_at(self, tau):
-        """dI_loc/dtau (0 below mu_crit)."""
-        tau = np.asarray(tau, dtype=float)
-        j = np.clip(np.searchsorted(self.mu, tau, side="right") - 1, 0, self.mu.size - 2)
-        s = (self.mu[j + 1] - self.mu[j]) / (self.inertia[j + 1] - self.inertia[j])
-        return np.where(tau > self.mu[0], 1.0 / s, 0.0)
-
 
 def _pool_adjacent_violators(y, w):
-    """Weighted least-squares non-decreasing fit (mu(I) must be invertible)."""
+    """Weighted least-squares non-decreasing fit by pooling adjacent violators."""
     blocks = [[float(v), float(wt), 1] for v, wt in zip(y, w)]
     i = 0
     while i < len(blocks) - 1:
@@ -144,26 +150,48 @@ def _pool_adjacent_violators(y, w):
     return np.concatenate([np.full(n, v) for v, _, n in blocks])
 
 
+def isotonic_fit(y, w):
+    """Weighted least-squares non-decreasing fit of y (mu(I) must be invertible)."""
+    if _scipy_isotonic_regression is not None:
+        return _scipy_isotonic_regression(y, weights=w, increasing=True).x
+    return _pool_adjacent_violators(y, w)
+
+
+def _merge_repeated_inertia(I, mu, w):
+    """Points at the same I (repeated runs) as one: the weighted mean of their mu."""
+    I_unique, index = np.unique(I, return_inverse=True)
+    w_sum = np.bincount(index, weights=w)
+    return I_unique, np.bincount(index, weights=w * mu) / w_sum, w_sum
+
+
+def _line(mu_crit, slope):
+    if slope is None or not (math.isfinite(slope) and slope > 0):
+        raise ValueError(f"no measured mu(I) point above mu_crit and no positive slope (slope {slope!r})")
+    return LocalRheology(np.array([0.0, 1.0]), np.array([mu_crit, mu_crit + slope]))
+
+
 def local_rheology(mu_crit, points=None, slope=None):
     """(LocalRheology, notes) from mu_crit and the measured (I, mu, err) points.
 
-    Without points the line mu_crit + slope I is used (two nodes).  Points
-    that make mu(I) decrease are pooled (weighted by 1/err^2) so that the
-    inverse I_loc(tau) exists; points not above mu_crit are dropped.
+    Without points the line mu_crit + slope I is used (two nodes).  Points at
+    the same I are merged; points that make mu(I) decrease are pooled
+    (weighted by 1/err^2) so that the inverse I_loc(tau) exists; points not
+    above mu_crit are dropped.
     """
     notes = []
     pts = sorted((float(I), float(m), float(e)) for I, m, e in (points or [])
                  if all(math.isfinite(v) for v in (I, m)) and I > 0)
     if not pts:
-        if slope is None or not (math.isfinite(slope) and slope > 0):
-            raise ValueError("no measured mu(I) points and no positive slope")
         notes.append("no measured mu(I) points: mu_crit + slope_mu I")
-        return LocalRheology(np.array([0.0, 1.0]), np.array([mu_crit, mu_crit + slope])), notes
+        return _line(mu_crit, slope), notes
     I = np.array([p[0] for p in pts])
     mu = np.array([p[1] for p in pts])
     err = np.array([p[2] if math.isfinite(p[2]) and p[2] > 0 else np.nan for p in pts])
     w = 1.0 / np.where(np.isfinite(err), err, np.nanmax(err) if np.isfinite(err).any() else 1.0) ** 2
-    pooled = _pool_adjacent_violators(mu, w)
+    if np.unique(I).size < I.size:
+        notes.append("repeated I: their mu averaged")
+        I, mu, w = _merge_repeated_inertia(I, mu, w)
+    pooled = isotonic_fit(mu, w)
     if np.any(np.abs(pooled - mu) > 0):
         notes.append("measured mu(I) not increasing: adjacent points pooled")
     # a pooled block becomes one node at the weighted mean of its I (a flat
@@ -177,10 +205,8 @@ def local_rheology(mu_crit, points=None, slope=None):
         notes.append(f"{int(np.sum(~keep))} point(s) not above mu_crit dropped")
     I, pooled = I[keep], pooled[keep]
     if I.size == 0:
-        if slope is None or not (math.isfinite(slope) and slope > 0):
-            raise ValueError("no measured mu(I) point above mu_crit and no positive slope")
         notes.append("no point above mu_crit: mu_crit + slope_mu I")
-        return LocalRheology(np.array([0.0, 1.0]), np.array([mu_crit, mu_crit + slope])), notes
+        return _line(mu_crit, slope), notes
     return LocalRheology(np.concatenate([[0.0], I]), np.concatenate([[mu_crit], pooled])), notes
 
 
@@ -196,51 +222,6 @@ def cell_grid(y_int, Ly, n_cells=N_CELLS):
     return h, centres, centres < y_int
 
 
-def face_coefficients(ell2_cells, h):
-    """ell^2/h^2 on face i (between cells i and i+1; face n-1 joins the last cell
-    to the first): the harmonic mean of the two cells' ell^2, so that the flux
-    ell^2 I' is continuous across a jump of ell."""
-    e = np.asarray(ell2_cells, dtype=float)
-    return 2.0 / (1.0 / e + 1.0 / np.roll(e, -1)) / h ** 2
-
-
-def apply_laplacian(faces, u):
-    """d/dy (ell^2 du/dy) of a periodic cell profile (flux form)."""
-    flux = faces * (np.roll(u, -1) - u)       # through face i, from cell i+1 into cell i
-    return flux - np.roll(flux, 1)
-
-
-def _solve_periodic(faces, diag, rhs):
-    """Solve (L + diag(diag)) X = rhs (rhs: n or n x m) for the periodic
-    three-point operator L of ``apply_laplacian``: a banded solve of its
-    open-chain part and the corner coupling by Woodbury (rank 2).  O(n)."""
-    n = diag.size
-    ab = np.zeros((3, n))
-    ab[0, 1:] = faces[:-1]
-    ab[1] = diag - faces - np.roll(faces, 1)
-    ab[2, :-1] = faces[:-1]
-    U = np.zeros((n, 2))
-    U[0, 0] = U[-1, 1] = 1.0
-    rhs = np.asarray(rhs, dtype=float)
-    one_column = rhs.ndim == 1
-    R = rhs[:, None] if one_column else rhs
-    Z = linalg.solve_banded((1, 1), ab, np.column_stack([R, U]))
-    m = R.shape[1]
-    small = np.array([[0.0, 1.0], [1.0, 0.0]]) / faces[-1] + U.T @ Z[:, m:]
-    X = Z[:, :m] - Z[:, m:] @ np.linalg.solve(small, U.T @ Z[:, :m])
-    return X[:, 0] if one_column else X
-
-
-def _solve_bordered(faces, diag, border_col, rhs):
-    """Solve [[L + diag(diag), border_col], [1/n ... 1/n, 0]] x = rhs: the
-    mean-rate row by block elimination on two periodic solves."""
-    n = diag.size
-    X = _solve_periodic(faces, diag, np.column_stack([rhs[:n], border_col]))
-    x_r, x_b = X[:, 0], X[:, 1]
-    t = (x_r.mean() - rhs[n]) / x_b.mean()
-    return np.concatenate([x_r - x_b * t, [t]])
-
-
 def _kamrin_koval_state(rheo, lower, faces, I_glob):
     """(u, tau) of the Kamrin-Koval closure.
 
@@ -252,7 +233,7 @@ def _kamrin_koval_state(rheo, lower, faces, I_glob):
     def state(tau):
         d = np.where(lower, tau - rheo[0].mu_crit, tau - rheo[1].mu_crit)
         I_loc = np.where(lower, rheo[0].inertia_at(tau), rheo[1].inertia_at(tau))
-        return _solve_periodic(faces, -np.abs(d), -np.abs(d) * I_loc)
+        return finite_volume.solve_periodic(-np.abs(d), faces, -np.abs(d) * I_loc)
 
     lo = min(r.mu_crit for r in rheo)
     hi = max(float(r.value(2 * I_glob)) for r in rheo)    # 2 I_glob: strictly above the root
@@ -263,48 +244,43 @@ def _kamrin_koval_state(rheo, lower, faces, I_glob):
     return state(tau) / I_glob, tau
 
 
-def _production(closure, rheo, lower, I_glob, u, tau):
-    """F, dF/du, dF/dtau of the scaled equation  Lap u = F(u, tau)  (u = I / I_glob)."""
+def _production(rheo, lower, I_glob, u, tau):
+    """F, dF/du, dF/dtau of the scaled unified equation  Lap u = F(u, tau)  (u = I / I_glob)."""
     F = np.empty_like(u)
     dFu = np.empty_like(u)
-    dFt = np.empty_like(u)
     for mask, r in ((lower, rheo[0]), (~lower, rheo[1])):
-        uu = u[mask]
-        if closure == "unified":
-            I = I_glob * uu
-            excess = r.value(I) - tau
-            F[mask] = excess * uu
-            dFu[mask] = excess + r.slope(I) * I
-            dFt[mask] = -uu
-        else:
-            d = tau - r.mu_crit
-            u_loc = r.inertia_at(tau) / I_glob
-            F[mask] = abs(d) * (uu - u_loc)
-            dFu[mask] = abs(d)
-            dFt[mask] = np.sign(d) * (uu - u_loc) - abs(d) * r.inertia_slope_at(tau) / I_glob
-    return F, dFu, dFt
+        I = I_glob * u[mask]
+        excess = r.value(I) - tau
+        F[mask] = excess * u[mask]
+        dFu[mask] = excess + r.slope(I) * I
+    return F, dFu, -u
 
 
-def _newton(closure, rheo, lower, faces, I_glob, u, tau):
+def _newton(rheo, lower, faces, I_glob, u, tau):
     """Bordered Newton for (u, tau): Lap u - F(u, tau) = 0 and mean(u) = 1."""
     n = u.size
 
     def residual(u, tau):
-        F, _, _ = _production(closure, rheo, lower, I_glob, u, tau)
-        return np.concatenate([apply_laplacian(faces, u) - F, [u.mean() - 1.0]])
+        F, _, _ = _production(rheo, lower, I_glob, u, tau)
+        return np.concatenate([finite_volume.apply_laplacian(faces, u) - F, [u.mean() - 1.0]])
 
-    # the terms of the equation are of size 4 max(faces) (Laplacian) and 1:
-    # rounding makes an absolute tolerance unreachable for large A
-    tol = NEWTON_TOL * (1.0 + 4.0 * float(np.max(faces)))
+    # the cell equations have terms of size 4 faces (Laplacian) and 1: rounding
+    # makes an absolute tolerance unreachable for large A; the mean row has
+    # terms of size one at any A and gets its own tolerance
+    tol = np.append(np.full(n, NEWTON_TOL * (1.0 + 4.0 * faces)), MEAN_TOL)
+
+    def size(res):                           # the residual in units of its tolerance
+        return float(np.max(np.abs(res) / tol))
+
     res = residual(u, tau)
     for step in range(NEWTON_MAX_STEPS):
-        norm = np.max(np.abs(res))
-        if norm < tol:
+        norm = size(res)
+        if norm < 1.0:
             return u, tau, step
-        _, dFu, dFt = _production(closure, rheo, lower, I_glob, u, tau)
+        _, dFu, dFt = _production(rheo, lower, I_glob, u, tau)
         try:
-            delta = _solve_bordered(faces, -dFu, -dFt, -res)
-        except (np.linalg.LinAlgError, ValueError):
+            delta = finite_volume.solve_bordered(-dFu, faces, -dFt, -res)
+        except RuntimeError:                 # an exactly singular matrix
             break
         if not np.all(np.isfinite(delta)):
             break
@@ -312,13 +288,26 @@ def _newton(closure, rheo, lower, faces, I_glob, u, tau):
         for _ in range(30):                  # halve the step until the residual drops
             u_new, tau_new = u + lam * delta[:n], tau + lam * delta[n]
             res_new = residual(u_new, tau_new)
-            if np.max(np.abs(res_new)) < norm:
+            if size(res_new) < norm:
                 break
             lam /= 2
         else:
             break
         u, tau, res = u_new, tau_new, res_new
-    raise SolveError(f"Newton did not converge (closure {closure}, I_glob={I_glob:.3g})")
+    raise SolveError(f"Newton did not converge (I_glob={I_glob:.3g})")
+
+
+def _linear_start(rheo_lo, rheo_up, y_int, Ly, A, centres, lower, h):
+    """(tau, u) of the linear model's ground state on the cells: the exact
+    solution of the unified closure as I_glob -> 0."""
+    try:
+        # the closed form averaged over the cells (cheaper than the discrete
+        # eigenproblem and as good a start for Newton)
+        lin = nonlocal_model.solve_analytic(rheo_lo.mu_crit, rheo_up.mu_crit, y_int, Ly, A * DIAMETER)
+        return lin["tau"], nonlocal_model.layer_average_profile(lin, centres, h)
+    except (OverflowError, ValueError):   # cosh overflow at tiny A: the discrete eigenproblem
+        mu_cells = np.where(lower, rheo_lo.mu_crit, rheo_up.mu_crit)
+        return nonlocal_model.discrete_ground_state(mu_cells, np.full(centres.size, (A * DIAMETER) ** 2), h)
 
 
 def solve_cell(rheo_lo, rheo_up, y_int, Ly, A, inertia_global, n_cells=N_CELLS,
@@ -327,10 +316,9 @@ def solve_cell(rheo_lo, rheo_up, y_int, Ly, A, inertia_global, n_cells=N_CELLS,
 
     Returns {"tau", "y" (cell centres), "inertia" (I per cell), "shear_rate_ratio"
     (I/I_glob, mean 1), "h", "Ly", "y_int", "A", "inertia_global", "newton_steps"}.
-    ``guess`` = (tau, shear_rate_ratio) of a nearby solution on the same grid.
-    The default start is the linear model's ground state on the same grid,
-    which is the exact solution of the unified closure as I_glob -> 0.
-    Raises SolveError if no positive solution is found.
+    ``guess`` = (tau, shear_rate_ratio) of a nearby solution on the same grid
+    (unified closure only).  The default start is the linear model's ground
+    state on the same grid.  Raises SolveError if no positive solution is found.
     """
     if closure not in CLOSURES:
         raise ValueError(f"closure must be one of {CLOSURES}, got {closure!r}")
@@ -338,34 +326,25 @@ def solve_cell(rheo_lo, rheo_up, y_int, Ly, A, inertia_global, n_cells=N_CELLS,
         raise ValueError(f"A and I_glob must be positive, got {A!r}, {inertia_global!r}")
     h, centres, lower = cell_grid(y_int, Ly, n_cells)
     rheo = (rheo_lo, rheo_up)
-    ell2 = np.full(n_cells, (A * DIAMETER) ** 2)
-    faces = face_coefficients(ell2, h)
-    if guess is None:
-        # the closed-form linear ground state, averaged over the cells (cheaper
-        # than the discrete eigenproblem and as good a start for Newton)
-        try:
-            lin = nonlocal_model.solve_analytic(rheo_lo.mu_crit, rheo_up.mu_crit, y_int, Ly, A * DIAMETER)
-            tau0, u0 = lin["tau"], nonlocal_model.layer_average_profile(lin, centres, h)
-        except (OverflowError, ValueError):   # cosh overflow at tiny A: the discrete eigenproblem
-            mu_cells = np.where(lower, rheo_lo.mu_crit, rheo_up.mu_crit)
-            tau0, u0 = nonlocal_model.discrete_ground_state(mu_cells, faces * h ** 2, h)
-    else:
-        tau0, u0 = float(guess[0]), np.asarray(guess[1], dtype=float)
+    faces = (A * DIAMETER) ** 2 / h ** 2      # one A for both materials: one ell^2/h^2 on every face
+    steps = 0
     if closure == "kamrin_koval":
         u, tau = _kamrin_koval_state(rheo, lower, faces, inertia_global)
-        return {"tau": float(tau), "y": centres, "inertia": inertia_global * u, "shear_rate_ratio": u,
-                "h": h, "Ly": float(Ly), "y_int": float(y_int), "A": float(A),
-                "inertia_global": float(inertia_global), "newton_steps": 0, "closure": closure}
-    try:
-        u, tau, steps = _newton(closure, rheo, lower, faces, inertia_global, u0, tau0)
-    except SolveError:
-        # continuation: ramp I_glob up from nearly zero, where the start is exact
-        u, tau, steps = u0, tau0, 0
-        for I in np.geomspace(inertia_global * 1e-4, inertia_global, CONTINUATION_STEPS):
-            u, tau, s = _newton(closure, rheo, lower, faces, I, u, tau)
-            steps += s
-    if np.min(u) <= 0:
-        raise SolveError("steady state not positive everywhere")
+    else:
+        if guess is None:
+            tau0, u0 = _linear_start(rheo_lo, rheo_up, y_int, Ly, A, centres, lower, h)
+        else:
+            tau0, u0 = float(guess[0]), np.asarray(guess[1], dtype=float)
+        try:
+            u, tau, steps = _newton(rheo, lower, faces, inertia_global, u0, tau0)
+        except SolveError:
+            # continuation: ramp I_glob up from nearly zero, where the start is exact
+            u, tau = u0, tau0
+            for I in np.geomspace(inertia_global * 1e-4, inertia_global, CONTINUATION_STEPS):
+                u, tau, s = _newton(rheo, lower, faces, I, u, tau)
+                steps += s
+        if np.min(u) <= 0:
+            raise SolveError("steady state not positive everywhere")
     return {"tau": float(tau), "y": centres, "inertia": inertia_global * u, "shear_rate_ratio": u,
             "h": h, "Ly": float(Ly), "y_int": float(y_int), "A": float(A),
             "inertia_global": float(inertia_global), "newton_steps": int(steps), "closure": closure}
@@ -447,64 +426,40 @@ def calibrate_A_global(systems, rheo, closure="unified"):
         t = np.array([f(logA) for f in funcs])
         return float(np.sum(((t - mu) / err) ** 2))
 
-    grid = np.linspace(*LOG_A_RANGE, GLOBAL_SCAN_POINTS)
-    values = np.array([chi2(x) for x in grid])
-    i = int(np.argmin(values))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    best = optimize.minimize_scalar(chi2, bounds=(lo, hi), method="bounded",
-                                    options={"xatol": 1e-6})
-    return float(10 ** best.x), float(best.fun), bool(i in (0, grid.size - 1))
+    best, value, at_bound = cell.minimise_on_grid(chi2, np.linspace(*LOG_A_RANGE, GLOBAL_SCAN_POINTS),
+                                                  xatol=1e-6)
+    return float(10 ** best), value, at_bound
 
 
 # ---------------------------------------------------------------------------
 # predict(): tables -> JSON-ready dict
 # ---------------------------------------------------------------------------
 
-def paper_inertia(path=PAPER_PROFILE):
-    """I_glob of the paper's systems, as written in the paper profile (None if unreadable)."""
-    try:
-        with open(path, "rb") as fh:
-            return float(tomllib.load(fh)["sets"]["systems"]["inertia"])
-    except (OSError, KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
-        return None
-
-
-def _stat(nominal, samples, min_valid=10):
-    return cell.mc_stat(nominal, samples, min_valid)
+def read_paper_inertia(path=PAPER_PROFILE):
+    """I_glob of the paper's systems, as written in the paper profile."""
+    with open(path, "rb") as fh:
+        return float(tomllib.load(fh)["sets"]["systems"]["inertia"])
 
 
 def _series_points(runs, friction):
     """(I, mu, err) of the critical series of one friction from critical_runs rows."""
-    out = []
-    for r in runs or []:
-        if abs(cell.as_number(r.get("friction")) - friction) <= 1e-9 * max(1.0, friction):
-            out.append((cell.as_number(r.get("inertia")), cell.as_number(r.get("mu_eff")),
-                        cell.as_number(r.get("mu_eff_err"))))
-    return out
+    return [(float(r["inertia"]), float(r["mu_eff"]), float(r["mu_eff_err"])) for r in runs
+            if abs(float(r["friction"]) - friction) <= 1e-9 * max(1.0, friction)]
 
 
 def _material_inputs(critical, runs, frictions):
     """Per friction: mu_crit (mean, err), slope_mu, the measured points, the fit's points."""
-    materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
-    out, notes = {}, []
+    out = {}
     for f in frictions:
-        entry = cell.find_material(materials, f)
-        if entry is None:
-            notes.append(f"no critical.json material with friction {f:g}")
-            continue
-        mu_c, mu_c_err = mean_and_err(entry.get("mu_crit"))
-        slope, _ = mean_and_err(entry.get("slope_mu"))
-        if not math.isfinite(mu_c):
-            notes.append(f"mu_crit of friction {f:g} missing")
-            continue
-        fit_I = [cell.as_number(v) for v in (entry.get("fit_inertia") or [])]
-        out[f] = {"mu_crit": (mu_c, mu_c_err if math.isfinite(mu_c_err) else 0.0),
-                  "slope": slope, "points": _series_points(runs, f), "fit_inertia": fit_I}
-    return out, notes
+        entry = cell.find_material(critical["materials"], f)
+        out[f] = {"mu_crit": cell.measured_pair(entry["mu_crit"], f"mu_crit of friction {f:g}"),
+                  "slope": mean_and_err(entry["slope_mu"])[0], "points": _series_points(runs, f),
+                  "fit_inertia": [float(v) for v in entry["fit_inertia"]]}
+    return out
 
 
 def _draw_rheologies(mats, rng, n):
-    """n Monte-Carlo LocalRheology per friction.
+    """n Monte-Carlo LocalRheology per friction (None where a draw has none).
 
     Each measured point is drawn from its error; mu_crit moves with them by the
     same weighted straight-line fit that produced it (over the fit's points),
@@ -519,51 +474,42 @@ def _draw_rheologies(mats, rng, n):
         err = np.array([p[2] if math.isfinite(p[2]) and p[2] > 0 else 0.0 for p in pts])
         in_fit = np.array([any(abs(i - j) <= 1e-9 * max(abs(j), 1e-12) for j in m["fit_inertia"])
                            for i in I], dtype=bool)
+        refit = in_fit.sum() >= 2 and np.all(err[in_fit] > 0)
         for _ in range(n):
-            z = rng.standard_normal(I.size)
-            delta = err * z
-            if in_fit.sum() >= 2 and np.all(err[in_fit] > 0):
-                w = 1.0 / err[in_fit] ** 2
-                X = np.stack([np.ones(in_fit.sum()), I[in_fit]], axis=1)
-                coef = np.linalg.solve(X.T @ (w[:, None] * X), X.T @ (w * delta[in_fit]))
-                mu_c = m["mu_crit"][0] + coef[0]
+            delta = err * rng.standard_normal(I.size)
+            if refit:
+                mu_c = m["mu_crit"][0] + fit_line(I[in_fit], delta[in_fit], err[in_fit]).intercept
             else:
                 mu_c = m["mu_crit"][0] + m["mu_crit"][1] * rng.standard_normal()
             try:
                 r, _ = local_rheology(mu_c, list(zip(I, mu + delta, err)), m["slope"])
-            except ValueError:
+            except ValueError:           # a draw with no usable point: no rheology
                 r = None
             draws[f].append(r)
     return draws
 
 
-def _parse(name, spec):
-    s = {"name": name, "problems": []}
-    if not isinstance(spec, dict):
-        return {**s, "problems": ["system entry is not a dict"]}
-    num = cell.as_number
-    s["f_lo"], s["f_up"] = num(spec.get("friction_lower")), num(spec.get("friction_upper"))
-    frac, Ly, I = num(spec.get("interface")), num(spec.get("Ly")), num(spec.get("inertia"))
-    if not (math.isfinite(frac) and 0 < frac < 1):
-        s["problems"].append(f"interface fraction {spec.get('interface')!r} not in (0, 1)")
-    if not (math.isfinite(Ly) and Ly > 0):
-        s["problems"].append("Ly missing or not positive")
-    if not (math.isfinite(I) and I > 0):
-        s["problems"].append("inertia (I_glob) missing or not positive")
-    s.update(interface=frac, Ly=Ly, y_int=frac * Ly, inertia=I, mu_eff=mean_and_err(spec.get("mu_eff")))
-    prof = spec.get("profile") if isinstance(spec.get("profile"), dict) else {}
-    y = np.asarray([num(v) for v in (prof.get("y") or [])], dtype=float)
-    r = np.asarray([num(v) for v in (prof.get("shear_rate_ratio") or [])], dtype=float)
-    e = np.asarray([num(v) for v in (prof.get("shear_rate_ratio_err") or [])], dtype=float)
-    yf = np.asarray([num(v) for v in (prof.get("y_frac") or [])], dtype=float)
-    if not (y.size == r.size == e.size and y.size >= 6):
-        y, r, e, yf = (np.array([]),) * 4
-    s.update(y=y, r=r, r_err=e, y_frac=yf if yf.size == y.size else None)
-    fit = spec.get("fit") if isinstance(spec.get("fit"), dict) else {}
-    s["measured"] = {k: mean_and_err(fit.get(k)) for k in ("k_lo", "k_up", "A_lo_over_A_up")}
-    s["measured"]["mu_eff"] = s["mu_eff"]
-    s["skip_layers"] = int(spec.get("skip_layers", 1) or 0)
-    return s
+def _system_inputs(name, spec):
+    """One system's inputs as the values stage builds them (fluidity_inputs);
+    anything missing or malformed raises."""
+    f_lo, f_up = float(spec["friction_lower"]), float(spec["friction_upper"])
+    frac, Ly, I = float(spec["interface"]), float(spec["Ly"]), float(spec["inertia"])
+    cell.check_geometry(frac * Ly, Ly)
+    if not I > 0:
+        raise ValueError(f"system {name}: I_glob must be positive, got {I!r}")
+    prof = spec["profile"]
+    y, r, e, y_frac = (np.asarray(prof[k], dtype=float)
+                       for k in ("y", "shear_rate_ratio", "shear_rate_ratio_err", "y_frac"))
+    if not (y.size == r.size == e.size == y_frac.size > 0):
+        raise ValueError(f"system {name}: the profile's y, shear_rate_ratio, shear_rate_ratio_err "
+                         "and y_frac must be non-empty and of one length")
+    mu_eff = cell.measured_pair(spec["mu_eff"], f"mu_eff of system {name}")
+    fit = spec.get("fit", {})
+    measured = {k: mean_and_err(fit.get(k)) for k in ("k_lo", "k_up", "A_lo_over_A_up")}
+    measured["mu_eff"] = mu_eff
+    return {"name": name, "f_lo": f_lo, "f_up": f_up, "interface": frac, "Ly": Ly, "y_int": frac * Ly,
+            "inertia": I, "mu_eff": mu_eff, "y": y, "r": r, "r_err": e, "y_frac": y_frac,
+            "measured": measured, "skip_layers": int(spec["skip_layers"])}
 
 
 def _fitted_shape(s, layers):
@@ -571,7 +517,7 @@ def _fitted_shape(s, layers):
     the measured one (same layers left out, same layer errors; no noise, so the
     neighbour correlation is not re-estimated)."""
     nan = {k: float("nan") for k in ("k_lo", "k_up", "A_lo_over_A_up")}
-    if not s["y"].size or not np.all(np.isfinite(s["r_err"])) or not np.all(s["r_err"] > 0):
+    if not np.all(np.isfinite(s["r_err"])) or not np.all(s["r_err"] > 0):
         return nan
     try:
         fit = fit_system(s["y"], layers, s["r_err"], s["Ly"], s["interface"],
@@ -582,30 +528,18 @@ def _fitted_shape(s, layers):
             "A_lo_over_A_up": fit.lo.A / fit.up.A if fit.up.A else float("nan")}
 
 
-def profile_chi2(s, layers):
-    """sum over layers ((predicted - measured)/err)^2 and the number of layers (marginal errors)."""
-    if not s["y"].size:
-        return float("nan"), 0
-    return chi2(layers, s["r"], s["r_err"])
-
-
 def lever_rule(s, rheo):
     """Parameter-free tau from the measured profile: the rate-weighted mean of
     the local friction, tau = sum_j r_j mu(I_glob r_j) / sum_j r_j (section 11.3).
 
     A layer cut by an interface counts for each material in proportion to its
-    length on each side, as in nonlocal_model.strain_weights.  NaN without a profile.
+    length on each side, as in nonlocal_model.strain_weights.
     """
     y, r = s["y"], s["r"]
     ok = np.isfinite(y) & np.isfinite(r)
-    if not ok.any() or rheo.get(s["f_lo"]) is None or rheo.get(s["f_up"]) is None:
-        return float("nan")
     y, r = y[ok], r[ok]
     width = cell.layer_width(s["y"], s["Ly"])
-    a, b = y - width / 2, y + width / 2
-    ov = cell.overlap
-    in_lo = np.clip((ov(a, b, 0.0, s["y_int"]) + ov(a, b, s["Ly"], s["Ly"] + s["y_int"])
-                     + ov(a, b, -s["Ly"], -s["Ly"] + s["y_int"])) / width, 0.0, 1.0)
+    in_lo = np.clip(cell.lower_length(y - width / 2, y + width / 2, s["y_int"], s["Ly"]) / width, 0.0, 1.0)
     I = s["inertia"] * r
     mu = in_lo * rheo[s["f_lo"]].value(I) + (1 - in_lo) * rheo[s["f_up"]].value(I)
     return float(np.sum(mu * r) / np.sum(r))
@@ -616,10 +550,10 @@ def _outputs(s, rheo, A, closure="unified", inertia=None, with_profile=True):
     I_glob = s["inertia"] if inertia is None else inertia
     sol = solve_cell(rheo[s["f_lo"]], rheo[s["f_up"]], s["y_int"], s["Ly"], A, I_glob, closure=closure)
     out = {"mu_eff": sol["tau"], "sol": sol}
-    if with_profile and s["y"].size:
+    if with_profile:
         layers = layer_average(sol, s["y"])
         out.update(_fitted_shape(s, layers))
-        out["profile_chi2"], out["profile_layers_n"] = profile_chi2(s, layers)
+        out["profile_chi2"], out["profile_layers_n"] = chi2(layers, s["r"], s["r_err"])
         out["layers"] = layers
     return out
 
@@ -635,45 +569,48 @@ def _prediction_block(s, rheo, A_nom, A_samples, rheo_samples):
         return block
     try:
         nom = _outputs(s, rheo, A_nom)
-    except (SolveError, ValueError) as exc:
+    except SolveError as exc:
         block["notes"] = f"no steady state: {exc}"
         return block
     mc = {k: [] for k in keys}
     for A, rh in zip(A_samples, rheo_samples):
-        if not (math.isfinite(A) and rh[s["f_lo"]] is not None and rh[s["f_up"]] is not None):
+        if not (math.isfinite(A) and _has_rheologies(rh, s)):
             continue
         try:
             o = _outputs(s, rh, A)
-        except (SolveError, ValueError):
+        except SolveError:
             continue
         for k in keys:
-            mc[k].append(o.get(k, float("nan")))
+            mc[k].append(o[k])
     for k in keys:
-        block[k] = _stat(nom.get(k, float("nan")), mc[k])
+        block[k] = mc_stat(nom[k], mc[k])
     sol = nom["sol"]
     block["profile"] = {"y": sol["y"], "shear_rate_ratio": sol["shear_rate_ratio"]}
-    if "layers" in nom:
-        block["profile_layers"] = {"y": s["y"], "shear_rate_ratio": nom["layers"]}
-        block["profile_layers_n"] = nom["profile_layers_n"]
+    block["profile_layers"] = {"y": s["y"], "shear_rate_ratio": nom["layers"]}
+    block["profile_layers_n"] = nom["profile_layers_n"]
     block["inertia_middle_lower"], block["inertia_middle_upper"] = region_middle_inertia(sol)
     block["local_inertia_lower"] = float(rheo[s["f_lo"]].inertia_at(sol["tau"]))
     block["local_inertia_upper"] = float(rheo[s["f_up"]].inertia_at(sol["tau"]))
     return block
 
 
+def _has_rheologies(rheo, s):
+    """Whether a Monte-Carlo draw of the rheologies has both of system s's materials."""
+    return rheo[s["f_lo"]] is not None and rheo[s["f_up"]] is not None
+
+
 def _limit_predictions(parsed, rheo, A, inertias):
     """mu_eff of every system at each named I_glob (same A), and the linear model at ell = A d."""
     out = {}
     for name, s in parsed.items():
-        if s["problems"] or not math.isfinite(A):
+        if not math.isfinite(A):
             out[name] = None
             continue
         row = {}
         for label, I in inertias.items():
             try:
-                row[label] = (_outputs(s, rheo, A, inertia=I, with_profile=False)["mu_eff"]
-                              if I is not None and I > 0 else None)
-            except (SolveError, ValueError):
+                row[label] = _outputs(s, rheo, A, inertia=I, with_profile=False)["mu_eff"]
+            except SolveError:
                 row[label] = None
         row["linear_model_ell_A_d"] = nonlocal_model.tau_of_ell(
             rheo[s["f_lo"]].mu_crit, rheo[s["f_up"]].mu_crit, s["y_int"], s["Ly"], A * DIAMETER)
@@ -684,156 +621,138 @@ def _limit_predictions(parsed, rheo, A, inertias):
 def _kamrin_koval_variant(parsed, rheo, calibrate_on):
     """Nominal-only K-K closure: A from the calibration system, mu_eff of all systems."""
     out = {"A": None, "mu_eff": {}, "reach": {"lower": None, "upper": None}, "notes": ""}
-    s = parsed.get(calibrate_on)
-    if s is None or s["problems"]:
-        out["notes"] = f"system {calibrate_on} unusable"
-        return out
+    s = parsed[calibrate_on]
     # the mu_eff this closure can give the calibration system over the whole A range
     try:
         ends = [solve_cell(rheo[s["f_lo"]], rheo[s["f_up"]], s["y_int"], s["Ly"], 10 ** a, s["inertia"],
                            closure="kamrin_koval")["tau"] for a in LOG_A_RANGE]
         out["reach"] = {"lower": min(ends), "upper": max(ends)}
-    except (SolveError, ValueError):
+    except SolveError:
         pass
     try:
         A = calibrate_A(s["mu_eff"][0], s, rheo, closure="kamrin_koval")
-    except (CalibrationError, SolveError, ValueError) as exc:
+    except (CalibrationError, SolveError) as exc:
         out["notes"] = f"calibration failed: {exc}"
         A = None
     out["A"] = A
     for name, p in parsed.items():
         val = None
-        if A is not None and not p["problems"]:
+        if A is not None:
             try:
                 val = solve_cell(rheo[p["f_lo"]], rheo[p["f_up"]], p["y_int"], p["Ly"], A,
                                  p["inertia"], closure="kamrin_koval")["tau"]
-            except (SolveError, ValueError):
+            except SolveError:
                 val = None
         out["mu_eff"][name] = val
     return out
 
 
-def predict(critical, systems, critical_runs=None, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
-            seed=DEFAULT_SEED):
+def _calibration_on_one(target, rheo, rheo_samples, mu_draws, n):
+    """(A, A draws, notes) of the calibration on one system."""
+    notes, A = [], float("nan")
+    try:
+        A = calibrate_A(target["mu_eff"][0], target, rheo)
+    except (CalibrationError, SolveError) as exc:
+        notes.append(f"nominal calibration failed: {exc}")
+    A_s = np.full(n, np.nan)
+    for i in range(n):
+        if not _has_rheologies(rheo_samples[i], target):
+            continue
+        try:
+            A_s[i] = calibrate_A(mu_draws[i], target, rheo_samples[i])
+        except (CalibrationError, SolveError):
+            pass
+    dropped = int(np.sum(~np.isfinite(A_s)))
+    if dropped:
+        notes.append(f"{dropped} of {n} Monte-Carlo draws could not be calibrated and were dropped")
+    return A, A_s, notes
+
+
+def _calibration_on_all(parsed, rheo, rheo_samples, mu_draws, n):
+    """(A, A draws, chi2, at_bound, notes) of the joint calibration on every system."""
+    systems = list(parsed.values())
+    notes, A, chi2_value, at_bound = [], float("nan"), float("nan"), False
+    try:
+        A, chi2_value, at_bound = calibrate_A_global(systems, rheo)
+    except SolveError as exc:
+        notes.append(f"joint fit failed: {exc}")
+    if at_bound:
+        notes.append("best A at the edge of the search range: a bound, not a value")
+    A_s = np.full(n, np.nan)
+    for i in range(n):
+        if not all(_has_rheologies(rheo_samples[i], s) for s in systems):
+            continue
+        drawn = [{**s, "mu_eff": (mu_draws[s["name"]][i], s["mu_eff"][1])} for s in systems]
+        try:
+            a, _, bound = calibrate_A_global(drawn, rheo_samples[i])
+            A_s[i] = np.nan if bound else a
+        except SolveError:
+            pass
+    return A, A_s, chi2_value, at_bound, notes
+
+
+def _calibration_entry(A, A_s, used, notes, extra=None):
+    return {"A": mc_stat(A, A_s), "systems_used": list(used),
+            "valid_fraction": float(np.mean(np.isfinite(A_s))), "notes": "; ".join(notes), **(extra or {})}
+
+
+def _system_entry(s, rheo, rheo_samples, calibrations):
+    """The output block of one system: its lever rule and both predictions."""
+    lever_draws = [lever_rule(s, rh) if _has_rheologies(rh, s) else float("nan") for rh in rheo_samples]
+    entry = {"inertia_global": s["inertia"], "lever_rule_mu_eff": mc_stat(lever_rule(s, rheo), lever_draws),
+             "measured": {k: dict(zip(("mean", "err"), s["measured"][k])) for k in QUANTITIES},
+             "notes": ""}
+    for key, (A, A_s) in calibrations.items():
+        entry[key] = _prediction_block(s, rheo, A, A_s, rheo_samples)
+    return entry
+
+
+def predict(critical, systems, critical_runs, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
+            seed=DEFAULT_SEED, paper_inertia=None):
     """Fluidity-model predictions for the two-material systems, with Monte-Carlo errors.
 
     ``critical``: critical.json; ``critical_runs``: rows (dicts with friction,
     inertia, mu_eff, mu_eff_err) of the critical series; ``systems``: as for
     ``nonlocal_model.predict`` plus "inertia" (I_glob), the layer errors
-    "profile"/"shear_rate_ratio_err" (and "y_frac") and "skip_layers".
-    A is calibrated on ``calibrate_on`` alone and on all systems jointly.  Bad
-    inputs give null entries and a note; the result is plain JSON.
+    "profile"/"shear_rate_ratio_err", "y_frac" and "skip_layers", as the
+    values stage builds them (a missing or malformed input raises).
+    ``paper_inertia``: the paper's I_glob for ``inertia_dependence`` (default:
+    read from the paper profile).  A is calibrated on ``calibrate_on`` alone
+    and on all systems jointly; a measured mu_eff out of the model's reach is
+    a data condition: null entries and a note.  The result is plain JSON.
     """
-    notes_top = []
-    if not isinstance(systems, dict):
-        notes_top.append("systems is not a dict")
-        systems = {}
-    parsed = {name: _parse(name, systems[name]) for name in sorted(systems)}
-    frictions = sorted({p[k] for p in parsed.values() if not p["problems"] for k in ("f_lo", "f_up")
-                        if math.isfinite(p[k])})
-    mats, mat_notes = _material_inputs(critical, critical_runs, frictions)
-    notes_top += mat_notes
+    parsed = {name: _system_inputs(name, systems[name]) for name in sorted(systems)}
+    if calibrate_on not in parsed:
+        raise KeyError(f"calibration system {calibrate_on!r} not among the systems {sorted(parsed)}")
+    frictions = sorted({p[k] for p in parsed.values() for k in ("f_lo", "f_up")})
+    mats = _material_inputs(critical, critical_runs, frictions)
     rheo, rheo_notes = {}, {}
     for f, m in mats.items():
-        try:
-            rheo[f], rheo_notes[f] = local_rheology(m["mu_crit"][0], m["points"], m["slope"])
-        except ValueError as exc:
-            notes_top.append(f"friction {f:g}: {exc}")
-    for p in parsed.values():
-        for k in ("f_lo", "f_up"):
-            if not p["problems"] and p[k] not in rheo:
-                p["problems"].append(f"no local rheology for friction {p[k]!r}")
-    n = int(max(n_samples, 1))
+        rheo[f], rheo_notes[f] = local_rheology(m["mu_crit"][0], m["points"], m["slope"])
+    n = int(n_samples)
     rng = np.random.default_rng(seed)
-    rheo_draws = _draw_rheologies({f: mats[f] for f in rheo}, rng, n)
+    rheo_draws = _draw_rheologies(mats, rng, n)
     rheo_samples = [{f: rheo_draws[f][i] for f in rheo} for i in range(n)]
-    mu_draws = {name: p["mu_eff"][0] + (p["mu_eff"][1] if math.isfinite(p["mu_eff"][1]) else 0.0)
-                * rng.standard_normal(n) for name, p in parsed.items()}
+    mu_draws = {name: p["mu_eff"][0] + p["mu_eff"][1] * rng.standard_normal(n) for name, p in parsed.items()}
 
-    # -- calibration on one system -------------------------------------------------
-    cal_notes, A_one, A_one_s = [], float("nan"), np.full(n, np.nan)
-    target = parsed.get(calibrate_on)
-    if target is None:
-        cal_notes.append(f"system {calibrate_on} not given")
-    elif target["problems"]:
-        cal_notes.append(f"system {calibrate_on} unusable: " + "; ".join(target["problems"]))
-    else:
-        try:
-            A_one = calibrate_A(target["mu_eff"][0], target, rheo)
-        except (CalibrationError, SolveError) as exc:
-            cal_notes.append(f"nominal calibration failed: {exc}")
-        for i in range(n):
-            if any(r is None for r in rheo_samples[i].values()):
-                continue
-            try:
-                A_one_s[i] = calibrate_A(mu_draws[calibrate_on][i], target, rheo_samples[i])
-            except (CalibrationError, SolveError):
-                pass
-        dropped = int(np.sum(~np.isfinite(A_one_s)))
-        if dropped:
-            cal_notes.append(f"{dropped} of {n} Monte-Carlo draws could not be calibrated and were dropped")
-
-    # -- joint calibration ------------------------------------------------------------
-    g_notes, A_all, A_all_s, chi2, at_bound = [], float("nan"), np.full(n, np.nan), float("nan"), False
-    used = [k for k, p in parsed.items() if not p["problems"] and math.isfinite(p["mu_eff"][0])]
-    if not used:
-        g_notes.append("no usable system with a measured mu_eff")
-    else:
-        errs = [parsed[k]["mu_eff"][1] for k in used]
-        good = [e for e in errs if math.isfinite(e) and e > 0]
-        fill = max(good) if good else 1.0
-        if len(good) < len(errs):
-            g_notes.append("missing mu_eff errors replaced by the largest given one (or 1)")
-        sys_used = [{**parsed[k], "mu_eff": (parsed[k]["mu_eff"][0], e if math.isfinite(e) and e > 0
-                                             else fill)} for k, e in zip(used, errs)]
-        try:
-            A_all, chi2, at_bound = calibrate_A_global(sys_used, rheo)
-        except SolveError as exc:
-            g_notes.append(f"joint fit failed: {exc}")
-        if at_bound:
-            g_notes.append("best A at the edge of the search range: a bound, not a value")
-        for i in range(n):
-            if any(r is None for r in rheo_samples[i].values()):
-                continue
-            drawn = [{**su, "mu_eff": (mu_draws[k][i], su["mu_eff"][1])} for k, su in zip(used, sys_used)]
-            try:
-                a, _, b = calibrate_A_global(drawn, rheo_samples[i])
-                A_all_s[i] = np.nan if b else a
-            except SolveError:
-                pass
-
-    def cal_entry(A, A_s, used_, notes, extra=None):
-        e = {"A": _stat(A, A_s), "ell_over_d": _stat(A, A_s), "systems_used": list(used_),
-             "valid_fraction": float(np.mean(np.isfinite(A_s))), "notes": "; ".join(notes)}
-        e.update(extra or {})
-        return e
-
+    target = parsed[calibrate_on]
+    A_one, A_one_s, one_notes = _calibration_on_one(target, rheo, rheo_samples, mu_draws[calibrate_on], n)
+    A_all, A_all_s, chi2_all, at_bound, all_notes = _calibration_on_all(parsed, rheo, rheo_samples,
+                                                                        mu_draws, n)
     calibrations = {
-        calibrate_on: cal_entry(A_one, A_one_s, [calibrate_on] if target and not target["problems"] else [],
-                                cal_notes),
-        "all": cal_entry(A_all, A_all_s, used, g_notes,
-                         {"chi2": chi2, "dof": max(len(used) - 1, 0), "A_at_search_bound": at_bound}),
+        calibrate_on: _calibration_entry(A_one, A_one_s, [calibrate_on], one_notes),
+        "all": _calibration_entry(A_all, A_all_s, list(parsed), all_notes,
+                                  {"chi2": chi2_all, "dof": len(parsed) - 1, "A_at_search_bound": at_bound}),
     }
-
-    # -- per system ---------------------------------------------------------------------
-    out_systems = {}
-    for name, p in parsed.items():
-        lever = {"mean": None, "err": None}
-        if not p["problems"]:
-            lever = _stat(lever_rule(p, rheo), [lever_rule(p, rh) for rh in rheo_samples])
-        entry = {"inertia_global": p.get("inertia"), "lever_rule_mu_eff": lever,
-                 "measured": {k: dict(zip(("mean", "err"), p["measured"][k])) for k in QUANTITIES},
-                 "notes": "; ".join(p["problems"])}
-        for key, A, A_s in ((f"prediction_calib_{calibrate_on}", A_one, A_one_s),
-                            ("prediction_calib_all", A_all, A_all_s)):
-            entry[key] = (_prediction_block(p, rheo, A, A_s, rheo_samples) if not p["problems"]
-                          else _prediction_block(p, rheo, float("nan"), [], []))
-        out_systems[name] = entry
+    predictions = {f"prediction_calib_{calibrate_on}": (A_one, A_one_s),
+                   "prediction_calib_all": (A_all, A_all_s)}
+    out_systems = {name: _system_entry(p, rheo, rheo_samples, predictions) for name, p in parsed.items()}
 
     # -- the I -> 0 side: the same A at other I_glob ---------------------------------------
-    I_profile = target["inertia"] if target and not target["problems"] else None
-    inertias = {"profile": I_profile, "paper": paper_inertia(),
-                "limit": I_profile * LIMIT_INERTIA_FACTOR if I_profile else None}
+    I_profile = target["inertia"]
+    inertias = {"profile": I_profile,
+                "paper": read_paper_inertia() if paper_inertia is None else float(paper_inertia),
+                "limit": I_profile * LIMIT_INERTIA_FACTOR}
     limits = {"inertia": inertias, "A": A_one if math.isfinite(A_one) else None,
               "mu_eff": _limit_predictions(parsed, rheo, A_one, inertias)}
 
@@ -849,6 +768,6 @@ def predict(critical, systems, critical_runs=None, calibrate_on="A", n_samples=D
         "systems": out_systems,
         "inertia_dependence": limits,
         "kamrin_koval_variant": _kamrin_koval_variant(parsed, rheo, calibrate_on),
-        "notes": "; ".join(notes_top),
+        "notes": "",
     }
     return jsonable(result)

@@ -12,7 +12,8 @@ with ``tau = sigma_xy/sigma_yy`` uniform, ``mu_crit`` piecewise constant
 ``ell**2 g'`` continuous at both interfaces (``y_int`` and ``0 == Ly``) and
 ``g`` periodic.  ``tau`` is the ground-state eigenvalue: the only one with a
 positive periodic ``g``.  The derivation and its checks are written up in
-``pipeline/models/NONLOCAL_MODEL.md``.
+``pipeline/models/NONLOCAL_MODEL.md``; what the paper's own numbers give is
+printed by ``bench/linear_model_paper_numbers.py``.
 
 Contents
 --------
@@ -21,31 +22,28 @@ Contents
 * ``lever_rule``              parameter-free ``tau`` from a measured layer profile
 * ``calibrate_ell``           ``ell`` from one measured ``mu_eff``
 * ``calibrate_ell_global``    one ``ell`` for several systems (least squares)
-* ``predict``                 the API used by the figures: critical.json + systems -> dict
+* ``predict``                 the values stage's API: critical.json + systems -> dict
 
 Lengths are in the simulation's unit (grain radius); ``DIAMETER = 2.0`` is the
-monodisperse diameter used to quote ``ell/d``.  Only numpy and scipy are used.
+monodisperse diameter used to quote ``ell/d``.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
-from scipy import linalg, optimize, sparse
+from scipy import linalg, optimize
 from scipy.sparse import linalg as sparse_linalg
 
 from ..analysis.measured import jsonable, mean_and_err, measured, record
-from .cell import as_number, check_geometry, find_material, layer_width, mc_stat, overlap
+from . import finite_volume
+from .cell import (DEFAULT_SEED, DIAMETER, check_geometry, find_material, layer_width,
+                   lower_length, mc_stat, measured_pair, minimise_on_grid, overlap)
 
-DIAMETER = 2.0              # monodisperse grains of radius 1
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
-DEFAULT_SEED = 20110606     # fixed: the output is reproducible bit for bit
 PROFILE_POINTS = 241        # points of the predicted profile on [0, Ly]
 LOG_ELL_RANGE = (-4.0, 4.0)  # search range of log10(ell/Ly) in calibrations
+GLOBAL_SCAN_POINTS = 97     # scan of log10(ell/Ly) before the joint-fit refinement
 _FLAT_TOL = 1e-14           # |mu_up - mu_lo| below this: one material
 
 
@@ -66,11 +64,11 @@ def volume_average_mu(mu_lo, mu_up, y_int, Ly):
     return (mu_lo * y_int + mu_up * (Ly - y_int)) / Ly
 
 
-def _ground_tau_vec(mu_s, mu_h, h_s, h_h, ell_s, ell_h, iterations=64):
-    """Vectorised bisection for tau with mu_s < mu_h (soft / hard material).
+def ground_state_tau(mu_lo, mu_up, y_int, Ly, ell_lo, ell_up):
+    """The ground-state tau: the one root of the matching condition below its pole.
 
-    Solves the matching condition multiplied by cos(theta_s) so that it has no
-    pole inside the bracket:
+    With the soft material s (mu_s < mu_h) the condition, multiplied by
+    cos(theta_s) so that it has no pole inside the bracket, is
 
         G(tau) = ell_s^2 k_s sin(theta_s) - ell_h^2 k_h tanh(theta_h) cos(theta_s)
 
@@ -80,48 +78,40 @@ def _ground_tau_vec(mu_s, mu_h, h_s, h_h, ell_s, ell_h, iterations=64):
     the root is unique: it is the ground state (cos stays positive, theta_s <
     pi/2).
     """
-    mu_s, mu_h, h_s, h_h, ell_s, ell_h = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (mu_s, mu_h, h_s, h_h, ell_s, ell_h)))
-    lo = mu_s.copy()
-    hi = np.minimum(mu_h, mu_s + (math.pi * ell_s / h_s) ** 2)
+    if abs(mu_up - mu_lo) < _FLAT_TOL:
+        return mu_lo
+    h_lo, h_up = y_int, Ly - y_int
+    soft_lo = mu_lo < mu_up
+    mu_s, h_s, e_s = (mu_lo, h_lo, ell_lo) if soft_lo else (mu_up, h_up, ell_up)
+    mu_h, h_h, e_h = (mu_up, h_up, ell_up) if soft_lo else (mu_lo, h_lo, ell_lo)
+    # bracket: the soft mu_crit and the first zero of its cos at the region
+    # edge (or the hard mu_crit)
+    top = min(mu_h, mu_s + (math.pi * e_s / h_s) ** 2)
 
     def G(tau):
-        ks = np.sqrt(np.maximum(tau - mu_s, 0.0)) / ell_s
-        kh = np.sqrt(np.maximum(mu_h - tau, 0.0)) / ell_h
-        ts = ks * h_s / 2
-        return ell_s ** 2 * ks * np.sin(ts) - ell_h ** 2 * kh * np.tanh(kh * h_h / 2) * np.cos(ts)
+        ks = math.sqrt(max(tau - mu_s, 0.0)) / e_s
+        kh = math.sqrt(max(mu_h - tau, 0.0)) / e_h
+        return (e_s ** 2 * ks * math.sin(ks * h_s / 2)
+                - e_h ** 2 * kh * math.tanh(kh * h_h / 2) * math.cos(ks * h_s / 2))
 
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        pos = G(mid) > 0
-        hi = np.where(pos, mid, hi)
-        lo = np.where(pos, lo, mid)
-    return 0.5 * (lo + hi)
+    if G(top) <= 0.0:      # only by rounding, when top is within eps of mu_s
+        return top
+    return optimize.brentq(G, mu_s, top, xtol=1e-16, rtol=4 * np.finfo(float).eps, maxiter=500)
 
 
-def tau_of_ell(mu_lo, mu_up, y_int, Ly, ell, ell_up=None, iterations=64):
-    """Ground-state tau (vectorised over any argument; NaN where undefined).
+def _tau_or_nan(mu_lo, mu_up, y_int, Ly, ell_lo, ell_up):
+    if not (math.isfinite(mu_lo) and math.isfinite(mu_up) and 0 < y_int < Ly
+            and ell_lo > 0 and ell_up > 0):
+        return math.nan
+    return ground_state_tau(mu_lo, mu_up, y_int, Ly, ell_lo, ell_up)
 
-    Bisection: 64 halvings of a bracket narrower than |mu_up - mu_lo| reach
-    the float64 resolution of tau; fewer are enough for coarse scans.
-    """
-    ell_lo = np.asarray(ell, dtype=float)
-    ell_hi = ell_lo if ell_up is None else np.asarray(ell_up, dtype=float)
-    mu_lo, mu_up, y_int, Ly = (np.asarray(a, dtype=float) for a in (mu_lo, mu_up, y_int, Ly))
-    h_lo, h_up = y_int, Ly - y_int
-    lower_soft = mu_lo <= mu_up
-    mu_s = np.where(lower_soft, mu_lo, mu_up)
-    mu_h = np.where(lower_soft, mu_up, mu_lo)
-    h_s = np.where(lower_soft, h_lo, h_up)
-    h_h = np.where(lower_soft, h_up, h_lo)
-    e_s = np.where(lower_soft, ell_lo, ell_hi)
-    e_h = np.where(lower_soft, ell_hi, ell_lo)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        tau = _ground_tau_vec(mu_s, mu_h, h_s, h_h, e_s, e_h, iterations)
-        flat = np.abs(mu_h - mu_s) < _FLAT_TOL
-        tau = np.where(flat, mu_s, tau)
-        bad = ~(np.isfinite(mu_s) & np.isfinite(mu_h) & (h_s > 0) & (h_h > 0) & (e_s > 0) & (e_h > 0))
-        tau = np.where(bad, np.nan, tau)
+
+_tau_elementwise = np.vectorize(_tau_or_nan, otypes=[float])
+
+
+def tau_of_ell(mu_lo, mu_up, y_int, Ly, ell, ell_up=None):
+    """Ground-state tau, elementwise over any argument (NaN where undefined)."""
+    tau = _tau_elementwise(mu_lo, mu_up, y_int, Ly, ell, ell if ell_up is None else ell_up)
     return tau if tau.ndim else float(tau)
 
 
@@ -203,28 +193,7 @@ def solve_analytic(mu_lo, mu_up, y_int, Ly, ell, ell_up=None, n_grid=PROFILE_POI
     if not (math.isfinite(mu_lo) and math.isfinite(mu_up)):
         raise ValueError("mu_crit must be finite")
     h_lo, h_up = y_int, Ly - y_int
-
-    if abs(mu_up - mu_lo) < _FLAT_TOL:
-        tau = mu_lo
-    else:
-        # bracket of the ground state between the soft material's mu_crit and
-        # the first zero of its cos at the region edge (or the hard mu_crit)
-        soft_lo = mu_lo < mu_up
-        mu_s, h_s, e_s = (mu_lo, h_lo, ell_lo) if soft_lo else (mu_up, h_up, ell_hi)
-        mu_h, h_h, e_h = (mu_up, h_up, ell_hi) if soft_lo else (mu_lo, h_lo, ell_lo)
-        top = min(mu_h, mu_s + (math.pi * e_s / h_s) ** 2)
-
-        def G(tau):  # pole-free form of the matching condition, see _ground_tau_vec
-            ks = math.sqrt(max(tau - mu_s, 0.0)) / e_s
-            kh = math.sqrt(max(mu_h - tau, 0.0)) / e_h
-            return (e_s ** 2 * ks * math.sin(ks * h_s / 2)
-                    - e_h ** 2 * kh * math.tanh(kh * h_h / 2) * math.cos(ks * h_s / 2))
-
-        if G(top) <= 0.0:      # only by rounding, when top is within eps of mu_s
-            tau = top
-        else:
-            tau = optimize.brentq(G, mu_s, top, xtol=1e-16, rtol=4 * np.finfo(float).eps,
-                                  maxiter=500)
+    tau = ground_state_tau(mu_lo, mu_up, y_int, Ly, ell_lo, ell_hi)
 
     k_lo, kind_lo = _region_shape(mu_lo, tau, ell_lo)
     k_up, kind_up = _region_shape(mu_up, tau, ell_hi)
@@ -307,16 +276,7 @@ def periodic_operator(mu_cells, ell2_faces, h):
     its lowest eigenvector is the positive (Perron-Frobenius) ground state.
     """
     mu_cells = np.asarray(mu_cells, dtype=float)
-    e = np.asarray(ell2_faces, dtype=float) / h ** 2
-    n = mu_cells.size
-    if n < 3:
-        raise ValueError("need at least 3 cells")
-    e_left = np.roll(e, 1)                   # face i-1/2 of cell i
-    diag = mu_cells + e + e_left
-    rows = np.concatenate([np.arange(n), np.arange(n), (np.arange(n) + 1) % n])
-    cols = np.concatenate([np.arange(n), (np.arange(n) + 1) % n, np.arange(n)])
-    vals = np.concatenate([diag, -e, -e])
-    return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    return -finite_volume.periodic_matrix(-mu_cells, np.asarray(ell2_faces, dtype=float) / h ** 2)
 
 
 def discrete_ground_state(mu_cells, ell2_faces, h, dense_max=1500):
@@ -332,7 +292,7 @@ def discrete_ground_state(mu_cells, ell2_faces, h, dense_max=1500):
         # nearest to sigma.
         mu = np.asarray(mu_cells, dtype=float)
         sigma = mu.min() - 1e-3 * (mu.max() - mu.min()) - 1e-9
-        w, v = sparse_linalg.eigsh(M.tocsc(), k=1, sigma=sigma, which="LM", tol=1e-14)
+        w, v = sparse_linalg.eigsh(M, k=1, sigma=sigma, which="LM", tol=1e-14)
         tau, g = float(w[0]), v[:, 0]
     g = g * np.sign(g.sum())
     return tau, g / g.mean()
@@ -378,10 +338,7 @@ def strain_weights(y, shear_rate_ratio, y_int, Ly, width=None):
     r = np.asarray(shear_rate_ratio, dtype=float)
     if width is None:
         width = layer_width(y, Ly)
-    a, b = y - width / 2, y + width / 2
-    in_lo = (overlap(a, b, 0.0, y_int) + overlap(a, b, Ly, Ly + y_int)
-             + overlap(a, b, -Ly, -Ly + y_int))
-    in_lo = np.clip(in_lo, 0.0, width)
+    in_lo = np.clip(lower_length(y - width / 2, y + width / 2, y_int, Ly), 0.0, width)
     ok = np.isfinite(r) & np.isfinite(y)
     W_lo = float(np.sum((r * in_lo)[ok]))
     W_up = float(np.sum((r * (width - in_lo))[ok]))
@@ -397,27 +354,6 @@ def lever_rule(mu_lo, mu_up, W_lo, W_up):
 # ---------------------------------------------------------------------------
 # Calibration of ell
 # ---------------------------------------------------------------------------
-
-def _calibrate_vec(mu_eff, mu_lo, mu_up, y_int, Ly, iterations=70):
-    """Vectorised inverse of tau(ell): NaN where mu_eff is out of reach."""
-    mu_eff, mu_lo, mu_up, y_int, Ly = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (mu_eff, mu_lo, mu_up, y_int, Ly)))
-    lo = np.full(mu_eff.shape, LOG_ELL_RANGE[0])
-    hi = np.full(mu_eff.shape, LOG_ELL_RANGE[1])
-    t_lo = tau_of_ell(mu_lo, mu_up, y_int, Ly, Ly * 10 ** lo)
-    t_hi = tau_of_ell(mu_lo, mu_up, y_int, Ly, Ly * 10 ** hi)
-    increasing = t_hi > t_lo
-    reach = np.where(increasing, (mu_eff > t_lo) & (mu_eff < t_hi),
-                     (mu_eff < t_lo) & (mu_eff > t_hi))
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        t = tau_of_ell(mu_lo, mu_up, y_int, Ly, Ly * 10 ** mid)
-        up = np.where(increasing, t > mu_eff, t < mu_eff)
-        hi = np.where(up, mid, hi)
-        lo = np.where(up, lo, mid)
-    ell = Ly * 10 ** (0.5 * (lo + hi))
-    return np.where(reach, ell, np.nan)
-
 
 def calibrate_ell(mu_eff_measured, mu_lo, mu_up, y_int, Ly):
     """The ell for which the ground state has tau = mu_eff_measured (brentq in log ell).
@@ -439,8 +375,10 @@ def calibrate_ell(mu_eff_measured, mu_lo, mu_up, y_int, Ly):
         raise CalibrationError(
             f"mu_eff={mu_eff:.5g} outside the model's window ({lo_bound:.5g}, {hi_bound:.5g}) "
             "= (softer mu_crit, thickness-weighted mean mu_crit): no ell reproduces it")
+
     def f(log_ell):          # increasing in ell whichever material is the softer one
-        return tau_of_ell(mu_lo, mu_up, y_int, Ly, Ly * 10 ** log_ell) - mu_eff
+        ell = Ly * 10 ** log_ell
+        return ground_state_tau(mu_lo, mu_up, y_int, Ly, ell, ell) - mu_eff
 
     a, b = LOG_ELL_RANGE
     if f(a) >= 0 or f(b) <= 0:
@@ -449,61 +387,25 @@ def calibrate_ell(mu_eff_measured, mu_lo, mu_up, y_int, Ly):
     return float(Ly * 10 ** optimize.brentq(f, a, b, xtol=1e-13))
 
 
-def _minimise_vec(fun, a, b, iterations=50):
-    """Vectorised golden-section search (fun: array of log ell -> array of cost)."""
-    invphi = (math.sqrt(5) - 1) / 2
-    a = np.asarray(a, dtype=float).copy()
-    b = np.asarray(b, dtype=float).copy()
-    c = b - invphi * (b - a)
-    d = a + invphi * (b - a)
-    fc, fd = fun(c), fun(d)
-    for _ in range(iterations):
-        left = fc < fd                       # minimum in [a, d]
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        # on 'left': new d = old c (cost known), new c is fresh; else mirror
-        new_c = np.where(left, b - invphi * (b - a), d)
-        new_d = np.where(left, c, a + invphi * (b - a))
-        fresh = fun(np.where(left, new_c, new_d))
-        fc, fd = np.where(left, fresh, fd), np.where(left, fc, fresh)
-        c, d = new_c, new_d
-    return 0.5 * (a + b)
-
-
-def calibrate_ell_global(mu_eff, err, mu_lo, mu_up, y_int, Ly, grid=97):
+def calibrate_ell_global(mu_eff, err, mu_lo, mu_up, y_int, Ly):
     """One ell for several systems: minimise sum(((tau_s(ell) - mu_eff_s)/err_s)^2).
 
-    Arguments are arrays with the systems along the last axis (leading axes are
-    Monte-Carlo samples).  A coarse scan over log10(ell/Ly_mean) followed by a
-    golden-section refinement around the best grid point.  Returns (ell, chi2,
-    at_bound) arrays over the leading axes; ``at_bound`` flags minima at the
-    edge of the search range (the data want ell -> 0 or ell -> infinity).
+    Arguments are sequences over the systems.  A scan over log10(ell/mean Ly)
+    refined by a bounded Brent search (``cell.minimise_on_grid``).  Returns
+    (ell, chi2, at_bound); ``at_bound`` flags a minimum at the edge of the
+    search range (the data want ell -> 0 or ell -> infinity).
     """
-    mu_eff, err, mu_lo, mu_up, y_int, Ly = (
-        np.atleast_2d(a) for a in np.broadcast_arrays(
-            *(np.asarray(v, dtype=float) for v in (mu_eff, err, mu_lo, mu_up, y_int, Ly))))
-    scale = np.mean(Ly, axis=-1)            # reference length, one per sample
-    logs = np.linspace(LOG_ELL_RANGE[0], LOG_ELL_RANGE[1], grid)
+    systems = list(zip(*(np.asarray(a, dtype=float) for a in (mu_eff, err, mu_lo, mu_up, y_int, Ly))))
+    scale = float(np.mean(Ly))              # reference length of the scan
 
-    def chi2(log_rel, iterations=64):        # log_rel: (N,) or (N, G) -> same shape
-        lr = np.asarray(log_rel, dtype=float)
-        extra = (1,) * (lr.ndim - 1)
-        ell = (scale.reshape(-1, *extra) * 10 ** lr)[..., None]
+    def chi2(log_rel):
+        ell = scale * 10 ** log_rel
+        return sum(((ground_state_tau(lo, up, yi, L, ell, ell) - m) / e) ** 2
+                   for m, e, lo, up, yi, L in systems)
 
-        def ex(a):                           # (N, S) -> (N, [1,] S)
-            return a.reshape(a.shape[0], *extra, a.shape[-1])
-
-        t = tau_of_ell(ex(mu_lo), ex(mu_up), ex(y_int), ex(Ly), ell, iterations=iterations)
-        return np.sum(((t - ex(mu_eff)) / ex(err)) ** 2, axis=-1)
-
-    grid_vals = np.broadcast_to(logs, scale.shape + logs.shape)
-    c = chi2(grid_vals, iterations=36)     # tau to ~1e-12: enough to rank grid points
-    i = np.argmin(c, axis=-1)
-    lo = logs[np.clip(i - 1, 0, grid - 1)]
-    hi = logs[np.clip(i + 1, 0, grid - 1)]
-    best = _minimise_vec(chi2, lo, hi)
-    at_bound = (i == 0) | (i == grid - 1)
-    return scale * 10 ** best, chi2(best), at_bound
+    grid = np.linspace(*LOG_ELL_RANGE, GLOBAL_SCAN_POINTS)
+    best, value, at_bound = minimise_on_grid(chi2, grid, xatol=1e-12)
+    return scale * 10 ** best, value, at_bound
 
 
 # ---------------------------------------------------------------------------
@@ -515,81 +417,43 @@ def _null_stat():
 
 
 def _ratio_stat(a, b):
-    """(a/b) with first-order error from (mean, err) pairs; NaNs propagate."""
-    return record(measured(*a) / measured(*b)) if b[0] != 0 else {"mean": None, "err": None}
+    """(a/b) with first-order error from (mean, err) pairs."""
+    return record(measured(*a) / measured(*b)) if b[0] != 0 else _null_stat()
 
 
-def _parse_system(name, spec, materials):
-    """Collect one system's inputs; `problems` lists what makes it unusable."""
-    sysd = {"name": name, "problems": [], "notes": []}
-    if not isinstance(spec, dict):
-        sysd["problems"].append("system entry is not a dict")
-        spec = {}
-    f_lo, f_up = as_number(spec.get("friction_lower")), as_number(spec.get("friction_upper"))
-    frac = as_number(spec.get("interface"))
-    Ly = as_number(spec.get("Ly"))
-    prof = spec.get("profile") if isinstance(spec.get("profile"), dict) else {}
-    y = np.asarray([as_number(v) for v in (prof.get("y") or [])], dtype=float)
-    r = np.asarray([as_number(v) for v in (prof.get("shear_rate_ratio") or [])], dtype=float)
+def _system_inputs(name, spec, materials):
+    """One system's inputs as the values stage builds them (model_inputs);
+    anything missing or malformed raises."""
+    f_lo, f_up = float(spec["friction_lower"]), float(spec["friction_upper"])
+    frac, Ly = float(spec["interface"]), float(spec["Ly"])
+    check_geometry(frac * Ly, Ly)
+    prof = spec.get("profile", {})
+    y = np.asarray(prof.get("y", []), dtype=float)
+    r = np.asarray(prof.get("shear_rate_ratio", []), dtype=float)
     if y.size != r.size:
-        sysd["notes"].append("profile y and shear_rate_ratio differ in length: profile ignored")
-        y, r = np.array([]), np.array([])
-    if not (math.isfinite(Ly) and Ly > 0):
-        if y.size >= 2 and np.all(np.isfinite(y)):
-            width = layer_width(y, 1.0)
-            Ly = float(np.max(y) + width / 2)
-            sysd["notes"].append(f"Ly missing: taken as {Ly:.4g} from the profile's layers")
-        else:
-            sysd["problems"].append("Ly missing or not positive")
-    if not (math.isfinite(frac) and 0 < frac < 1):
-        sysd["problems"].append(f"interface fraction {spec.get('interface')!r} not in (0, 1)")
-    mats = {}
-    for side, f in (("lo", f_lo), ("up", f_up)):
-        entry = find_material(materials, f)
-        m, e = mean_and_err(entry.get("mu_crit")) if entry else (float("nan"), float("nan"))
-        if not math.isfinite(f):
-            sysd["problems"].append(f"friction_{'lower' if side == 'lo' else 'upper'} missing")
-        elif entry is None:
-            sysd["problems"].append(f"no critical.json material with friction {f!r}")
-        elif not math.isfinite(m):
-            sysd["problems"].append(f"mu_crit of friction {f:g} is missing")
-        if math.isfinite(m) and not (math.isfinite(e) and e >= 0):
-            sysd["notes"].append(f"mu_crit error of friction {f:g} unknown: treated as exact")
-            e = 0.0
-        mats[side] = (f, m, e)
-    mu_eff = mean_and_err(spec.get("mu_eff"))
-    if not math.isfinite(mu_eff[0]):
-        sysd["notes"].append("measured mu_eff missing")
-    fit = spec.get("fit") if isinstance(spec.get("fit"), dict) else {}
-    k_lo, k_up = mean_and_err(fit.get("k_lo")), mean_and_err(fit.get("k_up"))
-    ratio = mean_and_err(fit.get("A_lo_over_A_up"))
-    if not math.isfinite(ratio[0]):
-        ratio = mean_and_err(_ratio_stat(mean_and_err(fit.get("A_lo")), mean_and_err(fit.get("A_up"))))
-    sysd.update(f_lo=mats["lo"][0], f_up=mats["up"][0],
-                mu_lo=mats["lo"][1:], mu_up=mats["up"][1:],
-                Ly=Ly, y_int=frac * Ly if math.isfinite(frac) else float("nan"),
-                mu_eff=mu_eff, k_lo=k_lo, k_up=k_up, ratio=ratio, y=y, r=r)
-    return sysd
+        raise ValueError(f"system {name}: profile y and shear_rate_ratio differ in length")
+    mu = {f: measured_pair(find_material(materials, f)["mu_crit"], f"mu_crit of friction {f:g}")
+          for f in (f_lo, f_up)}
+    fit = spec.get("fit", {})
+    return {"name": name, "f_lo": f_lo, "f_up": f_up, "mu_lo": mu[f_lo], "mu_up": mu[f_up],
+            "Ly": Ly, "y_int": frac * Ly,
+            "mu_eff": measured_pair(spec["mu_eff"], f"mu_eff of system {name}"),
+            "k_lo": mean_and_err(fit.get("k_lo")), "k_up": mean_and_err(fit.get("k_up")),
+            "ratio": mean_and_err(fit.get("A_lo_over_A_up")), "y": y, "r": r}
 
 
 def _sample_inputs(parsed, rng, n):
     """Monte-Carlo draws; mu_crit of one material is one draw shared by all systems."""
-    frictions = sorted({s[k] for s in parsed.values() if not s["problems"] for k in ("f_lo", "f_up")})
-    draws = {}
-    for f in frictions:
-        src = next(s for s in parsed.values() if not s["problems"]
-                   and (s["f_lo"] == f or s["f_up"] == f))
-        m, e = src["mu_lo"] if src["f_lo"] == f else src["mu_up"]
-        draws[f] = m + e * rng.standard_normal(n)
+    mu_crit = {}
+    for s in parsed.values():
+        mu_crit.setdefault(s["f_lo"], s["mu_lo"])
+        mu_crit.setdefault(s["f_up"], s["mu_up"])
+    draws = {f: mu_crit[f][0] + mu_crit[f][1] * rng.standard_normal(n) for f in sorted(mu_crit)}
     out = {}
     for name, s in parsed.items():
-        z = rng.standard_normal(n)           # drawn for every system: stable streams
-        if s["problems"]:
-            continue
         m, e = s["mu_eff"]
-        e = e if math.isfinite(e) and e >= 0 else 0.0
         out[name] = {"mu_lo": draws[s["f_lo"]], "mu_up": draws[s["f_up"]],
-                     "mu_eff": m + e * z if math.isfinite(m) else np.full(n, np.nan)}
+                     "mu_eff": m + e * rng.standard_normal(n)}
     return out
 
 
@@ -642,11 +506,114 @@ def _calibration_entry(ell_nom, ell_samples, used, notes, extra=None):
     entry = {"ell": mc_stat(ell_nom, ell_samples),
              "ell_over_d": mc_stat(ell_nom / DIAMETER, np.asarray(ell_samples) / DIAMETER),
              "systems_used": list(used),
-             "valid_fraction": float(np.mean(np.isfinite(ell_samples))) if np.size(ell_samples) else 0.0,
+             "valid_fraction": float(np.mean(np.isfinite(ell_samples))),
              "notes": "; ".join(notes)}
     if extra:
         entry.update(extra)
     return entry
+
+
+def _calibrated_or_nan(mu_eff, mu_lo, mu_up, y_int, Ly):
+    try:
+        return calibrate_ell(mu_eff, mu_lo, mu_up, y_int, Ly)
+    except CalibrationError:             # a draw outside the window: dropped
+        return math.nan
+
+
+def _calibration_on_one(s, smp, n):
+    """(ell, ell draws, notes) of the calibration on system s alone."""
+    notes, ell = [], math.nan
+    try:
+        ell = calibrate_ell(s["mu_eff"][0], s["mu_lo"][0], s["mu_up"][0], s["y_int"], s["Ly"])
+    except CalibrationError as exc:      # a data condition, not a bug
+        notes.append(f"nominal calibration failed: {exc}")
+    ell_s = np.array([_calibrated_or_nan(m, lo, up, s["y_int"], s["Ly"])
+                      for m, lo, up in zip(smp["mu_eff"], smp["mu_lo"], smp["mu_up"])])
+    dropped = int(np.sum(~np.isfinite(ell_s)))
+    if dropped:
+        notes.append(f"{dropped} of {n} Monte-Carlo draws put mu_eff outside the model's "
+                     "window and were dropped")
+    return ell, ell_s, notes
+
+
+def _calibration_on_all(parsed, samples, n):
+    """(ell, ell draws, chi2, at_bound, notes) of the joint calibration."""
+    used = list(parsed)
+    notes = []
+    errs = [parsed[k]["mu_eff"][1] for k in used]
+    geo = [[parsed[k][q] for k in used] for q in ("y_int", "Ly")]
+    ell, chi2, at_bound = calibrate_ell_global([parsed[k]["mu_eff"][0] for k in used], errs,
+                                               [parsed[k]["mu_lo"][0] for k in used],
+                                               [parsed[k]["mu_up"][0] for k in used], *geo)
+    ell_s = np.full(n, np.nan)
+    for i in range(n):
+        draw = [[samples[k][q][i] for k in used] for q in ("mu_eff", "mu_lo", "mu_up")]
+        ell_i, _, bound_i = calibrate_ell_global(draw[0], errs, draw[1], draw[2], *geo)
+        ell_s[i] = math.nan if bound_i else ell_i
+    if at_bound:
+        notes.append("best ell at the edge of the search range (ell/Ly in "
+                     f"[1e{LOG_ELL_RANGE[0]:g}, 1e{LOG_ELL_RANGE[1]:g}]): the data ask for ell -> 0 "
+                     "or infinity; treat it as a bound, not a value")
+    dropped = int(np.sum(~np.isfinite(ell_s)))
+    if dropped:
+        notes.append(f"{dropped} of {n} Monte-Carlo draws had their best ell at the search "
+                     "bound and were dropped")
+    if len(used) < 2:
+        notes.append("only one system: the global fit is the single-system calibration")
+    return ell, ell_s, chi2, at_bound, notes
+
+
+def _system_entry(s, smp, calibrations):
+    """The output block of one system: inputs, window, lever rule, predictions."""
+    notes = []
+    mu_lo, mu_up, m = s["mu_lo"][0], s["mu_up"][0], s["mu_eff"][0]
+    window = (min(mu_lo, mu_up), volume_average_mu(mu_lo, mu_up, s["y_int"], s["Ly"]))
+    entry = {"friction_lower": s["f_lo"], "friction_upper": s["f_up"],
+             "mu_crit_lower": {"mean": mu_lo, "err": s["mu_lo"][1]},
+             "mu_crit_upper": {"mean": mu_up, "err": s["mu_up"][1]},
+             "interface": s["y_int"] / s["Ly"], "Ly": s["Ly"],
+             "measured": {"mu_eff": dict(zip(("mean", "err"), s["mu_eff"])),
+                          "k_lo": dict(zip(("mean", "err"), s["k_lo"])),
+                          "k_up": dict(zip(("mean", "err"), s["k_up"])),
+                          "A_lo_over_A_up": dict(zip(("mean", "err"), s["ratio"]))},
+             "lever_rule_mu_eff": _null_stat(),
+             "mu_eff_window": {"lower": window[0], "upper": window[1]},
+             "strain_fraction_lower": None}
+    if not window[0] < m < window[1]:
+        notes.append(f"measured mu_eff {m:.4g} outside the model's window ({window[0]:.4g}, "
+                     f"{window[1]:.4g}): inconsistent with any ell")
+    if s["y"].size:
+        W_lo, W_up = strain_weights(s["y"], s["r"], s["y_int"], s["Ly"])
+        if W_lo + W_up > 0:
+            entry["lever_rule_mu_eff"] = mc_stat(lever_rule(mu_lo, mu_up, W_lo, W_up),
+                                                 lever_rule(smp["mu_lo"], smp["mu_up"], W_lo, W_up))
+            entry["strain_fraction_lower"] = W_lo / (W_lo + W_up)
+        else:
+            notes.append("profile integrates to <= 0: no lever rule")
+    else:
+        notes.append("no measured profile: no lever rule")
+    for key, (ell_nom, ell_s) in calibrations.items():
+        entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
+    entry["prediction"] = entry["prediction_calib_all"]
+    entry["notes"] = "; ".join(notes)
+    return entry
+
+
+def _parameter_free(s, smp):
+    """k_lo/k_up = sqrt((mu_eff - mu_lo)/(mu_up - mu_eff)) of the one-length
+    model beside the ratio of the fitted wavenumbers."""
+    pf = {"k_ratio_model": _null_stat(), "k_ratio_measured": _ratio_stat(s["k_lo"], s["k_up"]),
+          "notes": ""}
+    with np.errstate(all="ignore"):
+        kr = np.sqrt(np.abs((smp["mu_eff"] - smp["mu_lo"]) / (smp["mu_up"] - smp["mu_eff"])))
+        ok = (smp["mu_eff"] - smp["mu_lo"]) * (smp["mu_up"] - smp["mu_eff"]) > 0
+        kr = np.where(ok, kr, np.nan)
+    m, mu_lo, mu_up = s["mu_eff"][0], s["mu_lo"][0], s["mu_up"][0]
+    if (m - mu_lo) * (mu_up - m) > 0:
+        pf["k_ratio_model"] = mc_stat(math.sqrt((m - mu_lo) / (mu_up - m)), kr)
+    else:
+        pf["notes"] = "mu_eff not between the two mu_crit: no real k ratio"
+    return pf
 
 
 def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed=DEFAULT_SEED):
@@ -655,248 +622,40 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
     ``critical``: the pipeline's critical.json (``materials`` keyed by friction).
     ``systems``: {"A": {"friction_lower", "friction_upper", "interface" (fraction
     of Ly), "Ly", "mu_eff": {"mean","err"}, "profile": {"y", "shear_rate_ratio"},
-    "fit": {"k_lo","k_up","A_lo","A_up","A_lo_over_A_up"}}, ...}.
+    "fit": {"k_lo","k_up","A_lo_over_A_up"}}, ...}, as the values stage builds
+    them; a missing or malformed input raises.
 
     Two calibrations of the one free length ell: on the system ``calibrate_on``
-    alone (exact inversion) and on all systems with a measured mu_eff (least
-    squares weighted by the mu_eff errors).  Errors come from ``n_samples``
-    Gaussian draws of every mu_crit (one draw per material, shared by the systems
-    that use it) and every measured mu_eff.  Data the model cannot use (a
-    missing material, mu_eff outside the model's window) give None entries and
-    a "notes" string says why; anything else that fails raises.  The result is
-    plain JSON.
+    alone (exact inversion) and on all systems (least squares weighted by the
+    mu_eff errors).  Errors come from ``n_samples`` Gaussian draws of every
+    mu_crit (one draw per material, shared by the systems that use it) and
+    every measured mu_eff.  A measured mu_eff the model cannot reach (outside
+    its window) is a data condition: None entries and a "notes" string that
+    says why.  The result is plain JSON.
     """
-    notes_top = []
-    materials = critical.get("materials", {}) if isinstance(critical, dict) else {}
-    if not materials:
-        notes_top.append("critical.json has no materials")
-    if not isinstance(systems, dict):
-        notes_top.append("systems is not a dict")
-        systems = {}
     rng = np.random.default_rng(seed)
-    n = int(max(n_samples, 1))
-    parsed = {name: _parse_system(name, systems[name], materials) for name in sorted(systems)}
-    samples = _sample_inputs(parsed, rng, n)
-    usable = [k for k, s in parsed.items() if not s["problems"]]
-    tag = f"calib_{calibrate_on}"
-
-    # -- calibration on one system ---------------------------------------------
-    cal_notes = []
-    ell_one, ell_one_s = float("nan"), np.full(n, np.nan)
+    n = int(n_samples)
+    parsed = {name: _system_inputs(name, systems[name], critical["materials"]) for name in sorted(systems)}
     if calibrate_on not in parsed:
-        cal_notes.append(f"system {calibrate_on} not given")
-    elif parsed[calibrate_on]["problems"]:
-        cal_notes.append(f"system {calibrate_on} unusable: " + "; ".join(parsed[calibrate_on]["problems"]))
-    else:
-        s = parsed[calibrate_on]
-        try:
-            ell_one = calibrate_ell(s["mu_eff"][0], s["mu_lo"][0], s["mu_up"][0], s["y_int"], s["Ly"])
-        except CalibrationError as exc:      # a data condition, not a bug
-            cal_notes.append(f"nominal calibration failed: {exc}")
-        smp = samples[calibrate_on]
-        ell_one_s = _calibrate_vec(smp["mu_eff"], smp["mu_lo"], smp["mu_up"], s["y_int"], s["Ly"])
-        dropped = int(np.sum(~np.isfinite(ell_one_s)))
-        if dropped:
-            cal_notes.append(f"{dropped} of {n} Monte-Carlo draws put mu_eff outside the model's "
-                             "window and were dropped")
-    cal_one = _calibration_entry(ell_one, ell_one_s, [calibrate_on] if calibrate_on in usable else [],
-                                 cal_notes)
-
-    # -- global calibration ------------------------------------------------------
-    g_notes = []
-    used = [k for k in usable if math.isfinite(parsed[k]["mu_eff"][0])]
-    ell_all, ell_all_s, chi2_nom = float("nan"), np.full(n, np.nan), float("nan")
-    at_bound = False
-    if not used:
-        g_notes.append("no usable system with a measured mu_eff")
-    else:
-        errs = np.array([parsed[k]["mu_eff"][1] for k in used])
-        good = np.isfinite(errs) & (errs > 0)
-        if not good.any():
-            errs = np.ones_like(errs)
-            g_notes.append("no valid mu_eff errors: unweighted least squares")
-        elif not good.all():
-            errs = np.where(good, errs, errs[good].max())
-            g_notes.append("missing mu_eff errors replaced by the largest given one")
-        geo = {k: np.array([parsed[u][k] for u in used]) for k in ("y_int", "Ly")}
-        nom = {k: np.array([parsed[u][k][0] for u in used]) for k in ("mu_eff", "mu_lo", "mu_up")}
-        ell_v, chi_v, bound_v = calibrate_ell_global(nom["mu_eff"][None], errs[None], nom["mu_lo"][None],
-                                                     nom["mu_up"][None], geo["y_int"][None], geo["Ly"][None])
-        ell_all, chi2_nom, at_bound = float(ell_v[0]), float(chi_v[0]), bool(bound_v[0])
-        smp = {k: np.stack([samples[u][k] for u in used], axis=-1) for k in ("mu_eff", "mu_lo", "mu_up")}
-        ell_all_s, _, bound_s = calibrate_ell_global(smp["mu_eff"], errs[None], smp["mu_lo"], smp["mu_up"],
-                                                     geo["y_int"][None], geo["Ly"][None])
-        if at_bound:
-            g_notes.append("best ell at the edge of the search range (ell/Ly in "
-                           f"[1e{LOG_ELL_RANGE[0]:g}, 1e{LOG_ELL_RANGE[1]:g}]): the data ask for ell -> 0 "
-                           "or infinity; treat it as a bound, not a value")
-        ell_all_s = np.where(bound_s, np.nan, ell_all_s)
-        dropped = int(np.sum(bound_s))
-        if dropped:
-            g_notes.append(f"{dropped} of {n} Monte-Carlo draws had their best ell at the search "
-                           "bound and were dropped")
-        if len(used) < 2:
-            g_notes.append("only one system: the global fit is the single-system calibration")
-    cal_all = _calibration_entry(ell_all, ell_all_s, used, g_notes,
-                                 {"chi2": chi2_nom, "dof": max(len(used) - 1, 0),
-                                  "ell_at_search_bound": at_bound})
-
-    # -- per system ----------------------------------------------------------------
-    out_systems, param_free = {}, {}
-    for name, s in parsed.items():
-        notes = list(s["problems"]) + list(s["notes"])
-        entry = {"friction_lower": s.get("f_lo"), "friction_upper": s.get("f_up"),
-                 "mu_crit_lower": {"mean": s["mu_lo"][0], "err": s["mu_lo"][1]},
-                 "mu_crit_upper": {"mean": s["mu_up"][0], "err": s["mu_up"][1]},
-                 "interface": s["y_int"] / s["Ly"] if s["Ly"] else None, "Ly": s["Ly"],
-                 "measured": {"mu_eff": dict(zip(("mean", "err"), s["mu_eff"])),
-                              "k_lo": dict(zip(("mean", "err"), s["k_lo"])),
-                              "k_up": dict(zip(("mean", "err"), s["k_up"])),
-                              "A_lo_over_A_up": dict(zip(("mean", "err"), s["ratio"]))},
-                 "lever_rule_mu_eff": _null_stat(),
-                 "mu_eff_window": {"lower": None, "upper": None},
-                 "strain_fraction_lower": None}
-        pf = {"k_ratio_model": _null_stat(), "k_ratio_measured": _null_stat(), "notes": ""}
-        blank = _prediction_entry(s, float("nan"), None, None)
-        entry[f"prediction_{tag}"] = blank
-        entry["prediction_calib_all"] = blank
-        if not s["problems"]:
-            smp = samples[name]
-            lo_b, hi_b = min(s["mu_lo"][0], s["mu_up"][0]), volume_average_mu(
-                s["mu_lo"][0], s["mu_up"][0], s["y_int"], s["Ly"])
-            entry["mu_eff_window"] = {"lower": lo_b, "upper": hi_b}
-            m = s["mu_eff"][0]
-            if math.isfinite(m) and not (lo_b < m < hi_b):
-                notes.append(f"measured mu_eff {m:.4g} outside the model's window ({lo_b:.4g}, {hi_b:.4g}): "
-                             "inconsistent with any ell")
-            # lever rule
-            if s["y"].size:
-                W_lo, W_up = strain_weights(s["y"], s["r"], s["y_int"], s["Ly"])
-                if W_lo + W_up > 0:
-                    entry["lever_rule_mu_eff"] = mc_stat(lever_rule(s["mu_lo"][0], s["mu_up"][0], W_lo, W_up),
-                                                       lever_rule(smp["mu_lo"], smp["mu_up"], W_lo, W_up))
-                    entry["strain_fraction_lower"] = W_lo / (W_lo + W_up)
-                else:
-                    notes.append("profile integrates to <= 0: no lever rule")
-            else:
-                notes.append("no measured profile: no lever rule")
-            # predictions
-            for key, ell_nom, ell_s in ((f"prediction_{tag}", ell_one, ell_one_s),
-                                        ("prediction_calib_all", ell_all, ell_all_s)):
-                entry[key] = _prediction_entry(s, ell_nom, ell_s, smp)
-            # parameter-free wavenumber ratio
-            with np.errstate(all="ignore"):
-                kr = np.sqrt(np.abs((smp["mu_eff"] - smp["mu_lo"]) / (smp["mu_up"] - smp["mu_eff"])))
-                ok = (smp["mu_eff"] - smp["mu_lo"]) * (smp["mu_up"] - smp["mu_eff"]) > 0
-                kr = np.where(ok, kr, np.nan)
-            mu_lo, mu_up = s["mu_lo"][0], s["mu_up"][0]
-            if not math.isfinite(m):
-                pf["notes"] = "no measured mu_eff"
-            elif (m - mu_lo) * (mu_up - m) > 0:
-                pf["k_ratio_model"] = mc_stat(math.sqrt((m - mu_lo) / (mu_up - m)), kr)
-            else:
-                pf["notes"] = "mu_eff not between the two mu_crit: no real k ratio"
-            pf["k_ratio_measured"] = _ratio_stat(s["k_lo"], s["k_up"])
-        else:
-            pf["notes"] = "system unusable: " + "; ".join(s["problems"])
-        entry["prediction"] = entry["prediction_calib_all"]
-        entry["notes"] = "; ".join(notes)
-        out_systems[name] = entry
-        param_free[name] = pf
-
+        raise KeyError(f"calibration system {calibrate_on!r} not among the systems {sorted(parsed)}")
+    samples = _sample_inputs(parsed, rng, n)
+    ell_one, ell_one_s, one_notes = _calibration_on_one(parsed[calibrate_on], samples[calibrate_on], n)
+    ell_all, ell_all_s, chi2, at_bound, all_notes = _calibration_on_all(parsed, samples, n)
+    calibrations = {f"prediction_calib_{calibrate_on}": (ell_one, ell_one_s),
+                    "prediction_calib_all": (ell_all, ell_all_s)}
     result = {
         "model": "ell^2 g'' = (mu_crit(y) - tau) g, periodic, g and ell^2 g' continuous; "
                  "tau = ground-state eigenvalue",
         "diameter": DIAMETER,
         "monte_carlo": {"samples": n, "seed": seed,
                         "err": "half width of the central 68 % of the draws"},
-        "calibrations": {calibrate_on: cal_one, "all": cal_all},
-        "systems": out_systems,
-        "parameter_free": param_free,
-        "notes": "; ".join(notes_top),
+        "calibrations": {
+            calibrate_on: _calibration_entry(ell_one, ell_one_s, [calibrate_on], one_notes),
+            "all": _calibration_entry(ell_all, ell_all_s, list(parsed), all_notes,
+                                      {"chi2": chi2, "dof": len(parsed) - 1,
+                                       "ell_at_search_bound": at_bound})},
+        "systems": {name: _system_entry(s, samples[name], calibrations) for name, s in parsed.items()},
+        "parameter_free": {name: _parameter_free(s, samples[name]) for name, s in parsed.items()},
+        "notes": "",
     }
     return jsonable(result)
-
-
-# ---------------------------------------------------------------------------
-# Inputs from the paper's quoted numbers (no profiles): for the note and tests
-# ---------------------------------------------------------------------------
-
-def paper_inputs(Ly=32.7):
-    """critical/systems dicts with the paper's quoted mu_crit and mu_eff values.
-
-    The paper gives no error for mu_crit and no box height; mu_crit errors are
-    set to 0.002 here (an assumption) and Ly to a cube of 5000 grains at Phi ~
-    0.6.  Predicted mu_eff of B, C from a calibration on A depend only on ell/Ly,
-    so this choice does not change them.
-    """
-    critical = {"materials": {
-        "0.1": {"friction": 0.1, "mu_crit": {"mean": 0.264, "err": 0.002}},
-        "0.2": {"friction": 0.2, "mu_crit": {"mean": 0.314, "err": 0.002}},
-        "0.5": {"friction": 0.5, "mu_crit": {"mean": 0.356, "err": 0.002}}}}
-    mu = {"mean": 0.275, "err": 0.003}
-    systems = {"A": {"friction_lower": 0.1, "friction_upper": 0.2, "interface": 0.5, "Ly": Ly, "mu_eff": mu},
-               "B": {"friction_lower": 0.1, "friction_upper": 0.2, "interface": 0.7, "Ly": Ly, "mu_eff": mu},
-               "C": {"friction_lower": 0.1, "friction_upper": 0.5, "interface": 0.5, "Ly": Ly, "mu_eff": mu}}
-    return critical, systems
-
-
-def synthetic_inputs(ell=6.0, Ly=32.7, n_layers=40, noise=0.0, mu_eff_err=0.002, seed=1,
-                     mu_crit=None):
-    """critical/systems dicts generated by the model itself with a known ell.
-
-    The three systems have the paper's frictions and interfaces; mu_eff is the
-    model's tau, the profile its layer average (plus Gaussian noise of relative
-    size ``noise``), the "fit" its exact k and amplitudes.  For tests and demos.
-    """
-    rng = np.random.default_rng(seed)
-    mu_crit = mu_crit or {0.1: 0.264, 0.2: 0.314, 0.5: 0.356}
-    critical = {"materials": {f"{f:g}": {"friction": f, "mu_crit": {"mean": m, "err": 0.002},
-                                         "phi_crit": {"mean": 0.6, "err": 0.001}}
-                              for f, m in mu_crit.items()}}
-    systems = {}
-    for name, (f_lo, f_up, frac) in {"A": (0.1, 0.2, 0.5), "B": (0.1, 0.2, 0.7),
-                                     "C": (0.1, 0.5, 0.5)}.items():
-        sol = solve_analytic(mu_crit[f_lo], mu_crit[f_up], frac * Ly, Ly, ell)
-        y = (np.arange(n_layers) + 0.5) * Ly / n_layers
-        r = layer_average_profile(sol, y, Ly / n_layers)
-        r = r * (1 + noise * rng.standard_normal(n_layers))
-        systems[name] = {
-            "friction_lower": f_lo, "friction_upper": f_up, "interface": frac, "Ly": Ly,
-            "mu_eff": {"mean": sol["tau"], "err": mu_eff_err},
-            "profile": {"y": y.tolist(), "shear_rate_ratio": r.tolist()},
-            "fit": {"k_lo": {"mean": sol["k_lo"], "err": 0.05 * sol["k_lo"]},
-                    "k_up": {"mean": sol["k_up"], "err": 0.05 * sol["k_up"]},
-                    "A_lo": {"mean": sol["A_lo"], "err": 0.02 * sol["A_lo"]},
-                    "A_up": {"mean": sol["A_up"], "err": 0.02 * sol["A_up"]},
-                    "A_lo_over_A_up": {"mean": sol["A_lo_over_A_up"],
-                                       "err": 0.03 * sol["A_lo_over_A_up"]}}}
-    return critical, systems
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--critical", type=Path, help="critical.json of the pipeline")
-    ap.add_argument("--systems", type=Path, help="JSON with systems A, B, C (see predict)")
-    ap.add_argument("--paper", action="store_true", help="use the paper's quoted numbers instead")
-    ap.add_argument("--out", type=Path, help="write the result here (default: stdout)")
-    ap.add_argument("--samples", type=int, default=DEFAULT_SAMPLES)
-    args = ap.parse_args(argv)
-    if args.paper:
-        critical, systems = paper_inputs()
-    elif args.critical and args.systems:
-        critical = json.loads(args.critical.read_text())
-        systems = json.loads(args.systems.read_text())
-    else:
-        ap.error("give --critical and --systems, or --paper")
-    result = predict(critical, systems, n_samples=args.samples)
-    text = json.dumps(result, indent=1, allow_nan=False)
-    if args.out:
-        args.out.write_text(text + "\n")
-    else:
-        print(text)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

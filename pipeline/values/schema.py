@@ -124,7 +124,6 @@ prediction {} model prediction of one system for one calibration of ℓ (Monte-C
     ?shape_up enum:cos,cosh,flat predicted shape above
 fluidity_calibration {} one calibration of the fluidity model's amplitude A
     A m? nonlocal amplitude A (ξ = A d/sqrt|τ − μ_crit|, ℓ = A d) [–]
-    ell_over_d m? ℓ/d = A, the linear model's length it corresponds to [–]
     systems_used s[] systems in the calibration
     valid_fraction n fraction of Monte-Carlo draws that calibrated [–]
     notes s calibration notes

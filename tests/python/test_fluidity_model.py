@@ -1,7 +1,8 @@
 """The fluidity model of the two-material cell (pipeline/models/fluidity_model.py) against
 known answers: the linear model as its I -> 0 limit, a manufactured solution of
 the full equation, a local limit, the integral (lever-rule) identity, recovery of
-a known A from synthetic data, and null entries for bad inputs."""
+a known A from synthetic data, notes for data the model cannot reach and
+errors for malformed inputs."""
 import json
 import math
 
@@ -9,12 +10,12 @@ import numpy as np
 import pytest
 
 from pipeline.models import fluidity_model as fm
-from pipeline.values import model_comparison
 from pipeline.models import nonlocal_model
 
 LY = 66.0                  # quick-profile box height (3 x 22 radii), any value works
 MU = {0.1: 0.264, 0.2: 0.314, 0.5: 0.356}
 SLOPE = 1.0                # dmu/dI of the synthetic rheologies
+PAPER_INERTIA = 5e-4       # an I_glob below the synthetic systems' 2e-3
 
 
 def line_rheology(mu_crit, slope=SLOPE):
@@ -36,6 +37,33 @@ def test_local_rheology_interpolates_the_points_and_inverts():
     for I in (5e-4, 1.5e-3, 3e-3, 6e-3):
         assert r.inertia_at(r.value(I)) == pytest.approx(I)
     assert r.inertia_at(0.26) == 0.0            # below mu_crit: no local flow
+
+
+def test_isotonic_fit_is_the_weighted_least_squares_non_decreasing_fit():
+    # a violating pair pooled to its weighted mean; a run of violators pooled back
+    assert fm.isotonic_fit(np.array([1.0, 3.0, 2.0, 4.0]), np.array([1.0, 1.0, 3.0, 1.0])) == \
+        pytest.approx([1.0, 2.25, 2.25, 4.0])
+    assert fm.isotonic_fit(np.array([1.0, 4.0, 3.0, 0.5]), np.ones(4)) == pytest.approx([1.0, 2.5, 2.5, 2.5])
+    y = np.array([0.3, 0.1, 0.2, 0.5, 0.4])
+    assert fm.isotonic_fit(y, np.ones(5)) == pytest.approx([0.2, 0.2, 0.2, 0.45, 0.45])
+
+
+def test_local_rheology_merges_repeated_inertia_values():
+    """Two runs at one I: one node at their weighted mean mu, every slope finite."""
+    pts = [(1e-3, 0.266, 0.001), (2e-3, 0.268, 0.001), (2e-3, 0.270, 0.002), (4e-3, 0.272, 0.001)]
+    r, notes = fm.local_rheology(0.264, pts)
+    assert any("repeated" in n for n in notes)
+    assert list(r.inertia) == pytest.approx([0.0, 1e-3, 2e-3, 4e-3])
+    assert r.mu[2] == pytest.approx((0.268 * 4 + 0.270) / 5)    # weights 1/err^2
+    assert np.all(np.isfinite(r.slope(np.array([5e-4, 1.5e-3, 3e-3, 8e-3]))))
+    assert r.inertia_at(r.value(3e-3)) == pytest.approx(3e-3)
+
+
+def test_local_rheology_refuses_nodes_that_do_not_increase():
+    with pytest.raises(ValueError):
+        fm.LocalRheology(np.array([0.0, 1e-3, 1e-3]), np.array([0.26, 0.27, 0.28]))
+    with pytest.raises(ValueError):
+        fm.LocalRheology(np.array([0.0, 1e-3, 2e-3]), np.array([0.26, 0.27, 0.27]))
 
 
 def test_local_rheology_pools_a_decreasing_pair():
@@ -135,21 +163,17 @@ def test_manufactured_solution_is_recovered_at_second_order():
     assert errs_I[-1] < 1e-3 and errs_tau[-1] < 1e-4
 
 
-def test_slope_is_continuous_at_the_interface():
-    """Flux continuity: the one-sided slopes of I at y_int agree as the grid is refined."""
-    A, lo, up = 0.6, line_rheology(MU[0.1]), line_rheology(MU[0.5])
-    jumps = []
-    for n in (120, 240, 480):
-        sol = fm.solve_cell(lo, up, 0.5 * LY, LY, A, 2e-3, n_cells=n)
-        u, h, i = sol["inertia"], sol["h"], n // 2       # cells i-1 | i straddle y_int
-        left = (u[i - 1] - u[i - 2]) / h
-        right = (u[i + 1] - u[i]) / h
-        face = (u[i] - u[i - 1]) / h
-        jumps.append(abs(left - right) / abs(face))
-    # one-sided differences carry an O(h) error from the curvature, which jumps at
-    # y_int: the slope mismatch must vanish at first order (a kink would not)
-    ratios = np.array(jumps[:-1]) / np.array(jumps[1:])
-    assert np.all(ratios > 1.8), jumps
+def test_mean_rate_holds_to_its_own_tolerance_at_large_A():
+    """The cell equations converge to a tolerance that grows with (A d/h)^2; the
+    mean constraint has its own.  A start whose mean is 1e-6 off (within the cell
+    tolerance at A = 30) must still end on mean(I) = I_glob."""
+    lo, _ = fm.local_rheology(0.264, [(1.5e-3, 0.266, 1e-3), (6e-3, 0.272, 1e-3)])
+    up = line_rheology(MU[0.2])
+    sol = fm.solve_cell(lo, up, 0.7 * LY, LY, 30.0, 3e-3)
+    again = fm.solve_cell(lo, up, 0.7 * LY, LY, 30.0, 3e-3,
+                          guess=(sol["tau"], sol["shear_rate_ratio"] * (1 + 1e-6)))
+    assert abs(np.mean(again["inertia"]) / 3e-3 - 1) < 10 * fm.MEAN_TOL
+    assert again["tau"] == pytest.approx(sol["tau"], abs=1e-9)
 
 
 # ---------------------------------------------------------------------------
@@ -224,7 +248,7 @@ def synthetic_fluidity_inputs(A_true, I_glob=2e-3, n_layers=30, noise=0.02, mu_e
 def synthetic_prediction():
     A_true = 0.7
     critical, systems, runs, truth = synthetic_fluidity_inputs(A_true, mu_err=5e-4)
-    return A_true, truth, fm.predict(critical, systems, runs, n_samples=40)
+    return A_true, truth, fm.predict(critical, systems, runs, n_samples=40, paper_inertia=PAPER_INERTIA)
 
 
 def test_calibration_on_A_recovers_the_true_amplitude(synthetic_prediction):
@@ -254,36 +278,42 @@ def test_predictions_for_B_and_C_match_the_truth(synthetic_prediction):
 def test_inertia_dependence_ends_on_the_linear_model(synthetic_prediction):
     _, _, out = synthetic_prediction
     dep = out["inertia_dependence"]
+    assert dep["inertia"]["limit"] < dep["inertia"]["paper"] == PAPER_INERTIA < dep["inertia"]["profile"]
     for s, row in dep["mu_eff"].items():
         assert row["limit"] == pytest.approx(row["linear_model_ell_A_d"], abs=5e-6)
-        assert row["limit"] < row["profile"]         # rate strengthening
-    assert dep["inertia"]["paper"] == pytest.approx(5e-4)
+        assert row["limit"] < row["paper"] < row["profile"]         # rate strengthening
 
 
 def test_output_is_plain_json(synthetic_prediction):
     json.dumps(synthetic_prediction[2], allow_nan=False)
 
 
-def test_bad_inputs_give_nulls_and_notes_not_exceptions():
+def test_a_mu_eff_out_of_reach_is_a_note_not_an_error():
     critical, systems, runs, _ = synthetic_fluidity_inputs(0.7)
     systems["A"]["mu_eff"] = {"mean": 0.9, "err": 1e-3}       # out of any A's reach
-    systems["B"]["friction_upper"] = 0.33                     # unknown material
-    systems["C"]["inertia"] = None
-    out = fm.predict(critical, systems, runs, n_samples=3)
+    out = fm.predict(critical, systems, runs, n_samples=3, paper_inertia=PAPER_INERTIA)
     json.dumps(out, allow_nan=False)
     assert out["calibrations"]["A"]["A"]["mean"] is None
     assert "calibration failed" in out["calibrations"]["A"]["notes"]
-    assert "friction" in out["systems"]["B"]["notes"]
-    assert "inertia" in out["systems"]["C"]["notes"]
-    assert out["systems"]["C"]["prediction_calib_A"]["mu_eff"]["mean"] is None
-    empty = fm.predict({}, "not a dict", None, n_samples=2)
-    assert "systems is not a dict" in empty["notes"]
+    assert out["systems"]["B"]["prediction_calib_A"]["mu_eff"]["mean"] is None
+    assert out["systems"]["B"]["prediction_calib_A"]["notes"] == "no calibrated A"
+    assert out["inertia_dependence"]["mu_eff"]["B"] is None
 
 
-def test_pull_combines_both_errors():
-    assert model_comparison.pull({"mean": 1.0, "err": 3.0}, {"mean": 0.0, "err": 4.0}) == pytest.approx(0.2)
-    assert model_comparison.pull({"mean": 1.0, "err": None}, {"mean": 0.5, "err": 0.25}) == pytest.approx(2.0)
-    assert model_comparison.pull({"mean": None, "err": 1.0}, {"mean": 0.5, "err": 0.25}) is None
+@pytest.mark.parametrize("damage", ["unknown friction", "no inertia", "short error column", "no mu_eff error"])
+def test_malformed_inputs_raise(damage):
+    """The values stage builds the inputs itself: anything malformed is a bug there, not data."""
+    critical, systems, runs, _ = synthetic_fluidity_inputs(0.7)
+    if damage == "unknown friction":
+        systems["B"]["friction_upper"] = 0.33
+    elif damage == "no inertia":
+        systems["C"]["inertia"] = None
+    elif damage == "short error column":
+        systems["A"]["profile"]["shear_rate_ratio_err"].pop()
+    else:
+        systems["B"]["mu_eff"]["err"] = None
+    with pytest.raises((ValueError, TypeError, KeyError)):
+        fm.predict(critical, systems, runs, n_samples=2, paper_inertia=PAPER_INERTIA)
 
 
 def test_lever_rule_with_the_local_rheology_returns_tau_for_the_models_own_profile():
@@ -292,5 +322,5 @@ def test_lever_rule_with_the_local_rheology_returns_tau_for_the_models_own_profi
     rheo = {f: fm.local_rheology(m, [(r["inertia"], r["mu_eff"], r["mu_eff_err"]) for r in runs
                                      if r["friction"] == f])[0] for f, m in MU.items()}
     for name, spec in systems.items():
-        s = fm._parse(name, spec)
+        s = fm._system_inputs(name, spec)
         assert fm.lever_rule(s, rheo) == pytest.approx(truth[name]["tau"], abs=2e-5)
