@@ -1,6 +1,7 @@
 """What both models of the two-material cell share: the grain diameter and
 the Monte-Carlo seed, the cell's geometry (interface inside (0, Ly)), layer
-widths and interval overlaps on [0, Ly], a measured input with its error,
+widths and interval overlaps on [0, Ly], a number or a measured input
+with its error,
 the critical.json material of a friction, the Monte-Carlo statistic {mean:
 nominal, err: half the central 68 % width} of their predictions, and the
 scan-then-refine minimisation of their joint calibrations.  Used by
@@ -62,6 +63,14 @@ def mc_stat(nominal, samples, min_valid=10):
         p16, p84 = np.percentile(s, [15.865, 84.135])
         err = float(0.5 * (p84 - p16))
     return {"mean": float(nominal) if finite(nominal) else None, "err": err}
+
+
+def number(spec, key, where):
+    """spec[key] as a finite float; KeyError if absent, ValueError otherwise."""
+    value = spec[key]
+    if not finite(value):
+        raise ValueError(f"{where}: {key} must be a finite number, got {value!r}")
+    return float(value)
 
 
 def measured_pair(rec, what):

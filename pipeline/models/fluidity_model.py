@@ -492,8 +492,8 @@ def _draw_rheologies(mats, rng, n):
 def _system_inputs(name, spec):
     """One system's inputs as the values stage builds them (fluidity_inputs);
     anything missing or malformed raises."""
-    f_lo, f_up = float(spec["friction_lower"]), float(spec["friction_upper"])
-    frac, Ly, I = float(spec["interface"]), float(spec["Ly"]), float(spec["inertia"])
+    f_lo, f_up, frac, Ly, I = (cell.number(spec, key, f"system {name}") for key in
+                               ("friction_lower", "friction_upper", "interface", "Ly", "inertia"))
     cell.check_geometry(frac * Ly, Ly)
     if not I > 0:
         raise ValueError(f"system {name}: I_glob must be positive, got {I!r}")

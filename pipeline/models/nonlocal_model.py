@@ -38,7 +38,7 @@ from scipy.sparse import linalg as sparse_linalg
 from ..analysis.measured import jsonable, mean_and_err, measured, record
 from . import finite_volume
 from .cell import (DEFAULT_SEED, DIAMETER, check_geometry, find_material, layer_width,
-                   lower_length, mc_stat, measured_pair, minimise_on_grid, overlap)
+                   lower_length, mc_stat, measured_pair, minimise_on_grid, number, overlap)
 
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
 PROFILE_POINTS = 241        # points of the predicted profile on [0, Ly]
@@ -424,8 +424,8 @@ def _ratio_stat(a, b):
 def _system_inputs(name, spec, materials):
     """One system's inputs as the values stage builds them (model_inputs);
     anything missing or malformed raises."""
-    f_lo, f_up = float(spec["friction_lower"]), float(spec["friction_upper"])
-    frac, Ly = float(spec["interface"]), float(spec["Ly"])
+    f_lo, f_up, frac, Ly = (number(spec, key, f"system {name}")
+                            for key in ("friction_lower", "friction_upper", "interface", "Ly"))
     check_geometry(frac * Ly, Ly)
     prof = spec.get("profile", {})
     y = np.asarray(prof.get("y", []), dtype=float)

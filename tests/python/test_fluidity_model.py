@@ -300,8 +300,11 @@ def test_a_mu_eff_out_of_reach_is_a_note_not_an_error():
     assert out["inertia_dependence"]["mu_eff"]["B"] is None
 
 
-@pytest.mark.parametrize("damage", ["unknown friction", "no inertia", "short error column", "no mu_eff error"])
-def test_malformed_inputs_raise(damage):
+@pytest.mark.parametrize("damage, message", [("unknown friction", "no critical.json material with friction 0.33"),
+                                             ("no inertia", "system C: inertia must be a finite number"),
+                                             ("short error column", "of one length"),
+                                             ("no mu_eff error", "mu_eff of system B")])
+def test_malformed_inputs_raise(damage, message):
     """The values stage builds the inputs itself: anything malformed is a bug there, not data."""
     critical, systems, runs, _ = synthetic_fluidity_inputs(0.7)
     if damage == "unknown friction":
@@ -312,7 +315,7 @@ def test_malformed_inputs_raise(damage):
         systems["A"]["profile"]["shear_rate_ratio_err"].pop()
     else:
         systems["B"]["mu_eff"]["err"] = None
-    with pytest.raises((ValueError, TypeError, KeyError)):
+    with pytest.raises(ValueError, match=message):
         fm.predict(critical, systems, runs, n_samples=2, paper_inertia=PAPER_INERTIA)
 
 

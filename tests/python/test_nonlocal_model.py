@@ -325,13 +325,18 @@ def _malformed(what):
     return critical, systems
 
 
-@pytest.mark.parametrize("what", ["unknown material", "interface outside the cell", "profile lengths differ",
-                                  "mu_crit without error", "mu_eff without error", "no Ly",
-                                  "no calibration system"])
-def test_malformed_inputs_raise(what):
+@pytest.mark.parametrize("what, error, message", [
+    ("unknown material", ValueError, "no critical.json material with friction 0.9"),
+    ("interface outside the cell", ValueError, "interface must lie inside"),
+    ("profile lengths differ", ValueError, "system A: profile y and shear_rate_ratio differ"),
+    ("mu_crit without error", ValueError, "mu_crit of friction 0.2 needs"),
+    ("mu_eff without error", ValueError, "mu_eff of system B needs"),
+    ("no Ly", KeyError, "Ly"),
+    ("no calibration system", KeyError, "calibration system 'A'")])
+def test_malformed_inputs_raise(what, error, message):
     """The values stage builds the inputs itself: anything malformed is a bug there, not data."""
     critical, systems = _malformed(what)
-    with pytest.raises((ValueError, KeyError)):
+    with pytest.raises(error, match=message):
         nm.predict(critical, systems, n_samples=5)
 
 
