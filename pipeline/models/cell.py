@@ -18,6 +18,7 @@ from ..analysis.measured import finite, mean_and_err
 
 DIAMETER = 2.0              # monodisperse grains of radius 1: lengths over d use d = 2
 DEFAULT_SEED = 20110606     # fixed: the models' Monte Carlo is reproducible bit for bit
+ROUNDING_TIE = 1e-12        # costs closer than this (relative) are equal to rounding
 
 
 def check_geometry(y_int, Ly):
@@ -94,11 +95,14 @@ def find_material(materials, friction):
 def minimise_on_grid(cost, grid, xatol):
     """(x, cost(x), at_bound) of the smallest cost: the best point of a scan
     over `grid`, refined by a bounded Brent search between its two neighbours.
-    ``at_bound`` flags a best grid point at either end (the minimum may lie
-    outside the grid)."""
+    ``at_bound`` flags a minimum the scan cannot tell from an end of the grid
+    (the best point, or a cost equal to the best to rounding, at either end):
+    the minimum may lie outside the grid.  Where the cost flattens out towards
+    an end, which grid point is lowest is decided by rounding alone."""
     values = np.array([cost(x) for x in grid])
     i = int(np.argmin(values))
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     best = optimize.minimize_scalar(cost, bounds=(lo, hi), method="bounded",
                                     options={"xatol": xatol})
-    return float(best.x), float(best.fun), i in (0, len(grid) - 1)
+    tie = values[i] + ROUNDING_TIE * abs(values[i])
+    return float(best.x), float(best.fun), bool(min(values[0], values[-1]) <= tie)

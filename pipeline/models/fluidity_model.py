@@ -63,8 +63,9 @@ except ImportError:                     # Debian 12's SciPy 1.10: the pooling be
 # length ell/sqrt(mu_up - tau) down to A ~ 0.05
 N_CELLS = 480
 DEFAULT_SAMPLES = 100                   # Monte-Carlo draws (each re-calibrates A twice)
-# search range of log10(A) in the calibrations: the linear model's ell ~ 0.4 d
-# (NONLOCAL_MODEL.md section 8) sits well inside; below ~0.03 the grid no longer resolves ell
+# search range of log10(A) in the calibrations: the linear model's sub-grain
+# ell/d (NONLOCAL_MODEL.md section 8, values.json model.calibrations) sits well
+# inside; below ~0.03 the grid no longer resolves ell
 LOG_A_RANGE = (-1.5, 1.5)
 GLOBAL_SCAN_POINTS = 31                 # coarse scan of log10(A) before the joint-fit refinement
 NEWTON_TOL = 1e-11                      # max |cell residual| at convergence, relative to the largest term
@@ -599,11 +600,18 @@ def _has_rheologies(rheo, s):
     return rheo[s["f_lo"]] is not None and rheo[s["f_up"]] is not None
 
 
+def _missing_rheology(s, rheo):
+    """Why system s cannot be modelled ("" if it can): a material whose data give no
+    increasing mu(I) (a data condition, e.g. the tiny smoke profile)."""
+    missing = [f for f in (s["f_lo"], s["f_up"]) if f not in rheo]
+    return f"no local rheology for friction {missing[0]:g}" if missing else ""
+
+
 def _limit_predictions(parsed, rheo, A, inertias):
     """mu_eff of every system at each named I_glob (same A), and the linear model at ell = A d."""
     out = {}
     for name, s in parsed.items():
-        if not math.isfinite(A):
+        if not math.isfinite(A) or _missing_rheology(s, rheo):
             out[name] = None
             continue
         row = {}
@@ -622,6 +630,9 @@ def _kamrin_koval_variant(parsed, rheo, calibrate_on):
     """Nominal-only K-K closure: A from the calibration system, mu_eff of all systems."""
     out = {"A": None, "mu_eff": {}, "reach": {"lower": None, "upper": None}, "notes": ""}
     s = parsed[calibrate_on]
+    if _missing_rheology(s, rheo):
+        out["notes"] = f"system {calibrate_on} unusable: {_missing_rheology(s, rheo)}"
+        return out
     # the mu_eff this closure can give the calibration system over the whole A range
     try:
         ends = [solve_cell(rheo[s["f_lo"]], rheo[s["f_up"]], s["y_int"], s["Ly"], 10 ** a, s["inertia"],
@@ -637,7 +648,7 @@ def _kamrin_koval_variant(parsed, rheo, calibrate_on):
     out["A"] = A
     for name, p in parsed.items():
         val = None
-        if A is not None:
+        if A is not None and not _missing_rheology(p, rheo):
             try:
                 val = solve_cell(rheo[p["f_lo"]], rheo[p["f_up"]], p["y_int"], p["Ly"], A,
                                  p["inertia"], closure="kamrin_koval")["tau"]
@@ -668,17 +679,18 @@ def _calibration_on_one(target, rheo, rheo_samples, mu_draws, n):
     return A, A_s, notes
 
 
-def _calibration_on_all(parsed, rheo, rheo_samples, mu_draws, n):
-    """(A, A draws, chi2, at_bound, notes) of the joint calibration on every system."""
-    systems = list(parsed.values())
+def _calibration_on_all(systems, rheo, rheo_samples, mu_draws, n):
+    """(A, A draws, chi2, at_bound, notes) of the joint calibration on the systems."""
     notes, A, chi2_value, at_bound = [], float("nan"), float("nan"), False
+    A_s = np.full(n, np.nan)
+    if not systems:
+        return A, A_s, chi2_value, at_bound, ["no usable system"]
     try:
         A, chi2_value, at_bound = calibrate_A_global(systems, rheo)
     except SolveError as exc:
         notes.append(f"joint fit failed: {exc}")
     if at_bound:
         notes.append("best A at the edge of the search range: a bound, not a value")
-    A_s = np.full(n, np.nan)
     for i in range(n):
         if not all(_has_rheologies(rheo_samples[i], s) for s in systems):
             continue
@@ -698,12 +710,17 @@ def _calibration_entry(A, A_s, used, notes, extra=None):
 
 def _system_entry(s, rheo, rheo_samples, calibrations):
     """The output block of one system: its lever rule and both predictions."""
-    lever_draws = [lever_rule(s, rh) if _has_rheologies(rh, s) else float("nan") for rh in rheo_samples]
-    entry = {"inertia_global": s["inertia"], "lever_rule_mu_eff": mc_stat(lever_rule(s, rheo), lever_draws),
+    missing = _missing_rheology(s, rheo)
+    lever = {"mean": None, "err": None}
+    if not missing:
+        lever = mc_stat(lever_rule(s, rheo), [lever_rule(s, rh) if _has_rheologies(rh, s) else float("nan")
+                                              for rh in rheo_samples])
+    entry = {"inertia_global": s["inertia"], "lever_rule_mu_eff": lever,
              "measured": {k: dict(zip(("mean", "err"), s["measured"][k])) for k in QUANTITIES},
-             "notes": ""}
+             "notes": missing}
     for key, (A, A_s) in calibrations.items():
-        entry[key] = _prediction_block(s, rheo, A, A_s, rheo_samples)
+        entry[key] = (_prediction_block(s, rheo, float("nan"), [], []) if missing
+                      else _prediction_block(s, rheo, A, A_s, rheo_samples))
     return entry
 
 
@@ -718,31 +735,42 @@ def predict(critical, systems, critical_runs, calibrate_on="A", n_samples=DEFAUL
     values stage builds them (a missing or malformed input raises).
     ``paper_inertia``: the paper's I_glob for ``inertia_dependence`` (default:
     read from the paper profile).  A is calibrated on ``calibrate_on`` alone
-    and on all systems jointly; a measured mu_eff out of the model's reach is
-    a data condition: null entries and a note.  The result is plain JSON.
+    and on all systems jointly.  Data conditions give null entries and a
+    note: a measured mu_eff out of the model's reach, a material whose
+    critical series gives no increasing mu(I).  The result is plain JSON.
     """
     parsed = {name: _system_inputs(name, systems[name]) for name in sorted(systems)}
     if calibrate_on not in parsed:
         raise KeyError(f"calibration system {calibrate_on!r} not among the systems {sorted(parsed)}")
     frictions = sorted({p[k] for p in parsed.values() for k in ("f_lo", "f_up")})
     mats = _material_inputs(critical, critical_runs, frictions)
-    rheo, rheo_notes = {}, {}
+    rheo, rheo_notes, notes = {}, {}, []
     for f, m in mats.items():
-        rheo[f], rheo_notes[f] = local_rheology(m["mu_crit"][0], m["points"], m["slope"])
+        try:
+            rheo[f], rheo_notes[f] = local_rheology(m["mu_crit"][0], m["points"], m["slope"])
+        except ValueError as exc:            # the data give no increasing mu(I): a data condition
+            notes.append(f"friction {f:g}: {exc}")
+    usable = [p for p in parsed.values() if not _missing_rheology(p, rheo)]
     n = int(n_samples)
     rng = np.random.default_rng(seed)
-    rheo_draws = _draw_rheologies(mats, rng, n)
+    rheo_draws = _draw_rheologies({f: mats[f] for f in rheo}, rng, n)
     rheo_samples = [{f: rheo_draws[f][i] for f in rheo} for i in range(n)]
     mu_draws = {name: p["mu_eff"][0] + p["mu_eff"][1] * rng.standard_normal(n) for name, p in parsed.items()}
 
     target = parsed[calibrate_on]
-    A_one, A_one_s, one_notes = _calibration_on_one(target, rheo, rheo_samples, mu_draws[calibrate_on], n)
-    A_all, A_all_s, chi2_all, at_bound, all_notes = _calibration_on_all(parsed, rheo, rheo_samples,
+    target_missing = _missing_rheology(target, rheo)
+    if target_missing:
+        A_one, A_one_s = float("nan"), np.full(n, np.nan)
+        one_notes = [f"system {calibrate_on} unusable: {target_missing}"]
+    else:
+        A_one, A_one_s, one_notes = _calibration_on_one(target, rheo, rheo_samples, mu_draws[calibrate_on], n)
+    A_all, A_all_s, chi2_all, at_bound, all_notes = _calibration_on_all(usable, rheo, rheo_samples,
                                                                         mu_draws, n)
+    used = [p["name"] for p in usable]
     calibrations = {
-        calibrate_on: _calibration_entry(A_one, A_one_s, [calibrate_on], one_notes),
-        "all": _calibration_entry(A_all, A_all_s, list(parsed), all_notes,
-                                  {"chi2": chi2_all, "dof": len(parsed) - 1, "A_at_search_bound": at_bound}),
+        calibrate_on: _calibration_entry(A_one, A_one_s, [] if target_missing else [calibrate_on], one_notes),
+        "all": _calibration_entry(A_all, A_all_s, used, all_notes,
+                                  {"chi2": chi2_all, "dof": max(len(used) - 1, 0), "A_at_search_bound": at_bound}),
     }
     predictions = {f"prediction_calib_{calibrate_on}": (A_one, A_one_s),
                    "prediction_calib_all": (A_all, A_all_s)}
@@ -768,6 +796,6 @@ def predict(critical, systems, critical_runs, calibrate_on="A", n_samples=DEFAUL
         "systems": out_systems,
         "inertia_dependence": limits,
         "kamrin_koval_variant": _kamrin_koval_variant(parsed, rheo, calibrate_on),
-        "notes": "",
+        "notes": "; ".join(notes),
     }
     return jsonable(result)

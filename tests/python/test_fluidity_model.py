@@ -327,3 +327,22 @@ def test_lever_rule_with_the_local_rheology_returns_tau_for_the_models_own_profi
     for name, spec in systems.items():
         s = fm._system_inputs(name, spec)
         assert fm.lever_rule(s, rheo) == pytest.approx(truth[name]["tau"], abs=2e-5)
+
+
+def test_a_material_without_an_increasing_mu_of_I_is_a_note_not_an_error():
+    """A data condition (the tiny smoke profile has one): the critical series of
+    friction 0.5 falls with I.  C, which uses it, gets null predictions and a
+    note; A and B are calibrated and predicted as before."""
+    critical, systems, runs, _ = synthetic_fluidity_inputs(0.7)
+    critical["materials"]["0.5"]["slope_mu"] = {"mean": -1.0, "err": 0.1}
+    runs = [dict(r, mu_eff=MU[0.5] - 1e-3 * (k + 1)) if r["friction"] == 0.5 else r
+            for k, r in enumerate(runs)]
+    out = fm.predict(critical, systems, runs, n_samples=12, paper_inertia=PAPER_INERTIA)
+    json.dumps(out, allow_nan=False)
+    assert "friction 0.5" in out["notes"] and "0.5" not in out["local_rheology"]
+    assert out["systems"]["C"]["notes"] == "no local rheology for friction 0.5"
+    assert out["systems"]["C"]["prediction_calib_A"]["mu_eff"]["mean"] is None
+    assert out["calibrations"]["all"]["systems_used"] == ["A", "B"]
+    assert out["calibrations"]["A"]["A"]["mean"] > 0
+    assert out["systems"]["B"]["prediction_calib_A"]["mu_eff"]["mean"] > MU[0.1]
+    assert out["inertia_dependence"]["mu_eff"]["C"] is None
