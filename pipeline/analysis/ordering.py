@@ -19,63 +19,38 @@ lattice: a1 = (Lx, 0, 0), a2 = (Lees–Edwards offset, Ly, 0), a3 = (0, 0, Lz),
 so images across y are found as the lattice says, not by a plain box.
 """
 import math
-import re
 
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.special import lpmv
 
+from . import frames
+
 NEIGHBOUR_FACTOR = 1.2   # bond: centre distance below 1.2 (r_i + r_j)
 ORDERED_Q6 = 0.2         # above: the run counts as ordered (see the docstring)
+# The cut with a margin below it: the μ = 0.2 critical run at I = 4e-3 of an
+# earlier quick profile ended at Q6 = 0.190, just under the cut, with Φ and
+# μ_eff already off the disordered branch (issue 30).  A run whose Q6 passes
+# ORDERED_Q6 − ORDER_MARGIN in any frame of its averaging window is "near the
+# cut": not trusted as disordered, left out of the critical fits like an
+# ordered one, and reported as such.  Random packings of the quick profile's
+# 400-1200 grains stay at 0.03-0.12 in every frame, so the margin costs no
+# disordered run.
+ORDER_MARGIN = 0.05
+NEAR_CUT_Q6 = ORDERED_Q6 - ORDER_MARGIN
 L = 6
+# the states of a run's Q6 history, from the peak over its frames
+DISORDERED, NEAR_CUT, ORDERED = "disordered", "near_cut", "ordered"
 
 
-class OrderingError(ValueError):
-    pass
+OrderingError = frames.FrameError
 
 
 def read_final_frame(path):
     """(lattice 3x3 with the vectors as rows, positions N x 3, radii N) of
     the last frame of an extended-XYZ file written by the simulator."""
-    lines = open(path).read().splitlines()
-    at, last = 0, None
-    while at < len(lines):
-        try:
-            count = int(lines[at])
-        except ValueError:
-            raise OrderingError(f"{path}: line {at + 1} is not a grain count") from None
-        if at + 2 + count > len(lines):
-            raise OrderingError(f"{path}: last frame is cut short")
-        last = (lines[at + 1], lines[at + 2: at + 2 + count])
-        at += 2 + count
-    if last is None:
-        raise OrderingError(f"{path}: no frame")
-    header, rows = last
-    match = re.search(r'Lattice="([^"]*)"', header)
-    if not match:
-        raise OrderingError(f"{path}: frame without a Lattice")
-    lattice = np.array([float(v) for v in match.group(1).split()]).reshape(3, 3)
-    columns = _property_columns(header)
-    data = np.array([r.split() for r in rows])
-    positions = data[:, columns["pos"]: columns["pos"] + 3].astype(float)
-    radii = data[:, columns["radius"]].astype(float)
-    return lattice, positions, radii
-
-
-def _property_columns(header):
-    """Column of the first value of each property named in Properties=."""
-    match = re.search(r"Properties=(\S+)", header)
-    if not match:
-        raise OrderingError("frame without Properties")
-    fields = match.group(1).split(":")
-    columns, at = {}, 0
-    for name, _, width in zip(fields[0::3], fields[1::3], fields[2::3]):
-        columns[name] = at
-        at += int(width)
-    for needed in ("pos", "radius"):
-        if needed not in columns:
-            raise OrderingError(f"frame without '{needed}'")
-    return columns
+    last = frames.read_frames(path)[-1]
+    return last.lattice, last.positions, last.radii
 
 
 def bonds(lattice, positions, radii, factor=NEIGHBOUR_FACTOR):
@@ -105,18 +80,16 @@ def bonds(lattice, positions, radii, factor=NEIGHBOUR_FACTOR):
     centres = base.copy()
     centres[:, 1] += Ly
     reach = factor * 2.0 * radii.max()
-    vectors = []
-    for i, neighbours in enumerate(tree.query_ball_point(centres, reach)):
-        for n in neighbours:
-            j = owner[n]
-            if n == i + len(base):   # the grain itself (middle copy)
-                continue
-            d = extended[n] - centres[i]
-            d[0] -= Lx * np.round(d[0] / Lx)
-            d[2] -= Lz * np.round(d[2] / Lz)
-            if np.dot(d, d) < (factor * (radii[i] + radii[j])) ** 2:
-                vectors.append(d)
-    return np.array(vectors).reshape(-1, 3)
+    found = tree.query_ball_point(centres, reach)
+    i = np.repeat(np.arange(len(base)), [len(n) for n in found])
+    n = np.fromiter((k for ns in found for k in ns), int, count=i.size)
+    keep = n != i + len(base)            # not the grain itself (middle copy)
+    i, n = i[keep], n[keep]
+    d = extended[n] - centres[i]
+    d[:, 0] -= Lx * np.round(d[:, 0] / Lx)
+    d[:, 2] -= Lz * np.round(d[:, 2] / Lz)
+    touching = np.einsum("ij,ij->i", d, d) < (factor * (radii[i] + radii[owner[n]])) ** 2
+    return d[touching].reshape(-1, 3)
 
 
 def q6(bond_vectors):
@@ -136,11 +109,40 @@ def q6(bond_vectors):
     return math.sqrt(4 * math.pi / (2 * L + 1) * total)
 
 
+def frame_q6(frame):
+    return q6(bonds(frame.lattice, frame.positions, frame.radii))
+
+
 def final_frame_q6(trajectory_path):
     """Q6 of the final configuration of a run (trajectory.xyz)."""
     lattice, positions, radii = read_final_frame(trajectory_path)
     return q6(bonds(lattice, positions, radii))
 
 
+def q6_history(trajectory_path):
+    """[(strain, Q6)] of every frame of trajectory.xyz: the frames of the
+    averaging window (output.snapshot_strain) and the final one."""
+    return [(frame.strain, frame_q6(frame)) for frame in frames.read_frames(trajectory_path)]
+
+
+def state_of_history(values):
+    """DISORDERED, NEAR_CUT or ORDERED from the peak Q6 over the frames: a run
+    that crosses the cut at any frame (late, or melting again before its end)
+    did not flow disordered over the whole window its averages cover."""
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    if not values:
+        return None
+    peak = max(values)
+    if peak > ORDERED_Q6:
+        return ORDERED
+    return NEAR_CUT if peak > NEAR_CUT_Q6 else DISORDERED
+
+
 def is_ordered(value):
     return value is not None and math.isfinite(value) and value > ORDERED_Q6
+
+
+def is_trusted_disordered(state):
+    """A run the critical fits may use: its history never came near the cut
+    (a run without a history, state None, is kept, as before)."""
+    return state in (None, "", DISORDERED)

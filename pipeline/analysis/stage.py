@@ -6,8 +6,9 @@ Writes into ``<results>/<profile>/tables/``:
   snapshot.csv, snapshot.json   one inertia-series configuration (figure 1)
   contacts.csv              its force-carrying contacts (the same, final frame)
   critical.json             Φ_crit, μ_crit, ... per material, from linear fits
-                            (runs whose final frame is ordered, q6 above
-                            ordering.ORDERED_Q6, are left out of the fits)
+                            (runs whose Q6 history over the averaging window
+                            is ordered or near the cut, ordering.py, are left
+                            out of the fits; slopes of the wrong sign flagged)
   provenance.json           profile, simulator version and the runs used
 Only the runs the profile asks for (same config, same simulator version) are
 read, so stale folders lying around can never leak into a table.
@@ -20,7 +21,8 @@ import shutil
 import tomllib
 
 from ..run import cache, runsets
-from . import ordering
+from . import ordering, verdicts
+from .frames import FrameError
 from .extrapolate import FitError, fit_line, select_small_x
 
 MEASURED_WITH_ERRORS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
@@ -53,6 +55,12 @@ CRITICAL_VALUES = {"phi_crit": "phi", "mu_crit": "mu_eff",
 CONFIG_SECTIONS = ("numerics", "output", "drive")
 SLOPE_NAMES = {"phi": "slope_phi", "mu_eff": "slope_mu",
                "sxx_syy": "slope_sxx_syy", "szz_syy": "slope_szz_syy"}
+# The sign each slope of a disordered critical series must have: the packing
+# dilates (Φ falls) and μ_eff rises with I (the paper's Φ − Φ_crit ∝ −I and
+# μ_eff − μ_crit ∝ I).  A series with the other sign is flagged (issue 30).
+EXPECTED_SLOPE_SIGN = {"slope_phi": -1.0, "slope_mu": +1.0}
+# the Q6 columns of every run table (ordering.py)
+ORDER_COLUMNS = ("q6", "q6_max", "q6_frames", "order_state")
 
 
 class AnalysisError(RuntimeError):
@@ -122,37 +130,61 @@ def run_rows(finished, set_name, profile_root):
         row = {column: run.inputs.get(column) for column in INPUT_COLUMNS[set_name]}
         row["run_dir"] = str(paths.final.relative_to(profile_root))
         row.update(summary_values(summary))
-        row["q6"] = final_frame_q6(paths.final)
+        row.update(order_columns(paths.final))
         rows.append(row)
     rows.sort(key=ROW_ORDER[set_name])
     return rows
 
 
-def final_frame_q6(run_dir):
-    """Bond order Q6 of a run's final frame (None without trajectory.xyz)."""
+def order_columns(run_dir):
+    """q6 (final frame), q6_max and q6_frames (over every frame of
+    trajectory.xyz: the averaging window's and the final one) and the
+    order_state of that history; blank without trajectory.xyz."""
     path = pathlib.Path(run_dir) / "trajectory.xyz"
     if not path.is_file():
-        return None
+        return {name: None for name in ORDER_COLUMNS}
     try:
-        return ordering.final_frame_q6(path)
-    except ordering.OrderingError as error:
+        history = [value for _, value in ordering.q6_history(path)]
+    except FrameError as error:
         raise AnalysisError(f"{path}: {error}") from None
+    return {"q6": history[-1], "q6_max": max(history), "q6_frames": len(history),
+            "order_state": ordering.state_of_history(history)}
+
+
+def slope_signs(entry):
+    """{slope: {expected, z, wrong_sign, verdict}} for the slopes whose sign
+    is known (EXPECTED_SLOPE_SIGN); z = slope/err in the expected direction."""
+    out = {}
+    for name, sign in EXPECTED_SLOPE_SIGN.items():
+        z = verdicts.significance(sign * entry[name]["mean"], entry[name]["err"])
+        out[name] = {"expected": "negative" if sign < 0 else "positive", "z": z,
+                     "wrong_sign": bool(z is not None and z < 0),
+                     "verdict": verdicts.verdict(z, "expected sign", "wrong sign")["text"]}
+    return out
+
+
+def _state(row):
+    """order_state of a row, from its q6 alone for a row without a history."""
+    return row.get("order_state") or ordering.state_of_history([row.get("q6")])
 
 
 def critical_entry(rows, fit_settings):
     """Intercepts and slopes of the small-I fits for one material's rows.
 
     Points are chosen by their *target* I (what the profile and fit_I_max
-    name) but fitted at the *measured* I. Runs that ended ordered (crystallised
-    monodisperse cells, ordering.py) describe another state and are left out;
-    they are listed in ``excluded_ordered``.
+    name) but fitted at the *measured* I. Runs whose Q6 history is ordered
+    (crystallised monodisperse cells, ordering.py) describe another state,
+    and runs near the cut are not trusted as disordered: both are left out,
+    listed in ``excluded_ordered`` and ``excluded_near_cut``.  Slopes of the
+    wrong sign are flagged in ``slope_signs`` and ``wrong_sign_slopes``.
     """
-    ordered = [ordering.is_ordered(row.get("q6")) for row in rows]
-    excluded = sorted(row["run_dir"] for row, o in zip(rows, ordered) if o)
-    rows = [row for row, o in zip(rows, ordered) if not o]
+    states = [_state(row) for row in rows]
+    excluded = sorted(row["run_dir"] for row, s in zip(rows, states) if s == ordering.ORDERED)
+    near = sorted(row["run_dir"] for row, s in zip(rows, states) if s == ordering.NEAR_CUT)
+    rows = [row for row, s in zip(rows, states) if ordering.is_trusted_disordered(s)]
     if len(rows) < 2:
         raise FitError(f"fewer than 2 disordered runs ({len(excluded)} ordered: "
-                       f"{', '.join(excluded)})")
+                       f"{', '.join(excluded)}; {len(near)} near the cut: {', '.join(near)})")
     targets = [row["inertia_target"] for row in rows]
     measured = [row["inertia"] if row["inertia"] is not None else row["inertia_target"]
                 for row in rows]
@@ -175,6 +207,10 @@ def critical_entry(rows, fit_settings):
     entry["fit_inertia"] = sorted(measured[i] for i in chosen)
     entry["fit_runs"] = sorted(rows[i]["run_dir"] for i in chosen)
     entry["excluded_ordered"] = excluded
+    entry["excluded_near_cut"] = near
+    entry["slope_signs"] = slope_signs(entry)
+    entry["wrong_sign_slopes"] = sorted(k for k, v in entry["slope_signs"].items()
+                                        if v["wrong_sign"])
     return entry
 
 
@@ -277,7 +313,8 @@ def analyse(profile, version, results_root, allow_missing=False):
     for set_name, file_name in TABLE_NAMES.items():
         rows = run_rows(finished, set_name, profile_root)
         rows_by_set[set_name] = rows
-        columns = list(INPUT_COLUMNS[set_name]) + ["run_dir"] + summary_columns() + ["q6"]
+        columns = (list(INPUT_COLUMNS[set_name]) + ["run_dir"] + summary_columns()
+                   + list(ORDER_COLUMNS))
         write_csv(tables / file_name, columns, rows)
 
     for run, paths, _ in finished:

@@ -109,3 +109,94 @@ def test_the_measured_mu_of_i_left_to_the_fluidity_model_has_no_ordered_run():
                    "q6": np.array([0.05, 0.41, np.nan])})
     rows = values.critical_series(SimpleNamespace(critical_runs=table))
     assert [r["inertia"] for r in rows] == [1e-3, 4e-3]   # no q6 (nan): kept
+
+
+# ---------------------------------------------------------------------------
+# The decision on the Q6 history over the averaging window (issue 30)
+# ---------------------------------------------------------------------------
+def _xyz_frame(lattice, positions, radius, strain):
+    flat = " ".join(f"{v:g}" for v in np.asarray(lattice).ravel())
+    lines = [str(len(positions)),
+             f'Lattice="{flat}" Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3 '
+             f"Time=0 Strain={strain:g}"]
+    lines += [f"X {x:.6f} {y:.6f} {z:.6f} {radius:g} 0 0 0" for x, y, z in positions]
+    return "\n".join(lines) + "\n"
+
+
+def _trajectory(tmp_path, ordered_at):
+    """A run's frames from strain 2 to 8 in steps of 0.5: a random packing in
+    every frame except those listed in ``ordered_at`` (an fcc crystal)."""
+    spacing = 2.0 * math.sqrt(2.0)
+    crystal = fcc(4, spacing)
+    box = 4 * spacing
+    rng = np.random.default_rng(7)
+    text = ""
+    for k, strain in enumerate(np.arange(2.0, 8.01, 0.5)):
+        x = crystal if k in ordered_at else rng.uniform(0, box, size=crystal.shape)
+        text += _xyz_frame(cell(box, box, box), x, 1.0, strain)
+    (tmp_path / "trajectory.xyz").write_text(text)
+    return tmp_path
+
+
+def test_a_history_crossing_the_cut_late_is_ordered(tmp_path):
+    # the last two frames of thirteen are crystalline: ordered, as the final
+    # frame also says
+    columns = analysis.order_columns(_trajectory(tmp_path, ordered_at={11, 12}))
+    assert columns["q6_frames"] == 13
+    assert columns["q6_max"] == pytest.approx(0.5745, abs=1e-3)
+    assert columns["order_state"] == ordering.ORDERED
+
+
+def test_a_run_ordered_inside_its_window_is_ordered_even_if_its_final_frame_is_not(tmp_path):
+    columns = analysis.order_columns(_trajectory(tmp_path, ordered_at={5, 6, 7}))
+    assert columns["q6"] < ordering.NEAR_CUT_Q6          # the final frame alone: disordered
+    assert columns["order_state"] == ordering.ORDERED
+
+
+def test_the_state_of_a_history_uses_its_peak_and_the_margin_below_the_cut():
+    calm = [0.05, 0.07, 0.06, 0.08]
+    assert ordering.state_of_history(calm) == ordering.DISORDERED
+    # rises late to just under the cut, within the margin: near the cut
+    assert ordering.state_of_history(calm + [0.12, 0.19]) == ordering.NEAR_CUT
+    assert ordering.state_of_history(calm + [0.12, 0.21]) == ordering.ORDERED
+    assert ordering.state_of_history([0.05, 0.25, 0.06]) == ordering.ORDERED
+    assert ordering.state_of_history([None, float("nan")]) is None
+    assert ordering.NEAR_CUT_Q6 == pytest.approx(ordering.ORDERED_Q6 - ordering.ORDER_MARGIN)
+
+
+def test_runs_near_the_cut_are_left_out_of_the_critical_fit_and_listed():
+    rows = [_row(1e-3, 0.301, 0.05, "a"), _row(2e-3, 0.302, 0.05, "b"),
+            _row(4e-3, 0.304, 0.06, "c"), _row(8e-3, 0.308, 0.05, "d")]
+    rows[2].update(q6_max=0.19, order_state=ordering.NEAR_CUT)   # final frame 0.06
+    rows[2]["mu_eff"] = 0.28
+    entry = analysis.critical_entry(rows, {"fit_points": 4})
+    assert entry["excluded_near_cut"] == ["c"]
+    assert entry["excluded_ordered"] == []
+    assert entry["n_fit_points"] == 3
+    assert entry["mu_crit"]["mean"] == pytest.approx(0.3, abs=1e-3)
+
+
+def test_a_final_frame_just_under_the_cut_counts_as_near_it_without_a_history():
+    rows = [_row(1e-3, 0.301, 0.05, "a"), _row(2e-3, 0.302, 0.19, "b"),
+            _row(4e-3, 0.304, 0.06, "c")]
+    entry = analysis.critical_entry(rows, {"fit_points": 4})
+    assert entry["excluded_near_cut"] == ["b"]
+
+
+def test_a_critical_series_with_a_slope_of_the_wrong_sign_is_flagged():
+    # Φ rising with I (2.5 errors of the slope) and μ_eff falling by less than
+    # one: both flagged, with their significance; the right signs are not.
+    rows = [_row(i, 0.30, 0.05, f"r{i}") for i in (1e-3, 2e-3, 4e-3, 8e-3)]
+    for row in rows:
+        row["phi"] = 0.60 + 0.5 * row["inertia"]
+        row["phi_err"] = 1e-3
+        row["mu_eff"] = 0.30 - 0.05 * row["inertia"]
+    entry = analysis.critical_entry(rows, {"fit_points": 4})
+    signs = entry["slope_signs"]
+    assert entry["wrong_sign_slopes"] == ["slope_mu", "slope_phi"]
+    z_phi = entry["slope_phi"]["mean"] / entry["slope_phi"]["err"]
+    assert signs["slope_phi"]["z"] == pytest.approx(-z_phi)
+    assert signs["slope_phi"]["verdict"].startswith("wrong sign (")
+    assert signs["slope_mu"]["verdict"].startswith("not resolved (")
+    good = [_row(i, 0.30 + 0.5 * i, 0.05, f"g{i}") for i in (1e-3, 2e-3, 4e-3, 8e-3)]
+    assert analysis.critical_entry(good, {"fit_points": 4})["wrong_sign_slopes"] == []
