@@ -3,6 +3,9 @@
 Writes into ``<results>/<profile>/tables/``:
   inertia.csv, friction.csv, critical_runs.csv, systems.csv   one row per run
   profile_<system>.csv      each two-material system's layer profile
+  layer_history_<system>.csv  its Φ and γ̇/γ̇_glob per layer in every frame of
+                            the averaging window (layer_history.py), when the
+                            run wrote frames there (output.snapshot_strain)
   snapshot.csv, snapshot.json   one inertia-series configuration (figure 1)
   contacts.csv              its force-carrying contacts (the same, final frame)
   critical.json             Φ_crit, μ_crit, ... per material, from linear fits
@@ -21,7 +24,7 @@ import shutil
 import tomllib
 
 from ..run import cache, runsets
-from . import ordering, verdicts
+from . import layer_history, ordering, verdicts
 from .frames import FrameError
 from .extrapolate import FitError, fit_line, select_small_x
 
@@ -297,6 +300,22 @@ def write_snapshot(tables, chosen, profile_root):
     (tables / "snapshot.json").write_text(json.dumps(info, indent=2) + "\n")
 
 
+def write_layer_history(run, paths, summary, tables):
+    """tables/layer_history_<system>.csv from the run's frames in its window;
+    none (and an older one removed) when the run wrote no frame there."""
+    target = tables / f"layer_history_{run.inputs['system']}.csv"
+    target.unlink(missing_ok=True)
+    if not run.config.get("output", {}).get("snapshot_strain"):
+        return
+    try:
+        rows = layer_history.history(paths.final / "trajectory.xyz",
+                                     int(run.config["output"]["layers"]),
+                                     summary["shear_rate"], summary["transient"])
+    except FrameError as error:
+        raise AnalysisError(f"{paths.final / 'trajectory.xyz'}: {error}") from None
+    write_csv(target, layer_history.COLUMNS, rows)
+
+
 def write_json(path, value):
     path.write_text(json.dumps(value, indent=2, sort_keys=True) + "\n")
 
@@ -317,10 +336,11 @@ def analyse(profile, version, results_root, allow_missing=False):
                    + list(ORDER_COLUMNS))
         write_csv(tables / file_name, columns, rows)
 
-    for run, paths, _ in finished:
+    for run, paths, summary in finished:
         if run.set_name == "systems":
             shutil.copyfile(paths.final / "profile.csv",
                             tables / f"profile_{run.inputs['system']}.csv")
+            write_layer_history(run, paths, summary, tables)
 
     chosen = choose_snapshot_run(finished)
     if chosen is not None:
