@@ -73,7 +73,7 @@ class LayerErrorModel:
                 "expected_chi2red": self.expected_chi2 / self.dof,
                 "scale": self.scale, "widened": bool(self.scale > 1.0),
                 "chi2red_after": self.chi2red_after,
-                "block_errors_too_small": verdicts.verdict(self.excess_sigma)["text"]}
+                "block_errors_too_small": verdicts.verdict(self.excess_sigma)}
 
 
 def ar_correlation(n, rho):

@@ -233,6 +233,14 @@ def _fit_region(y, g, g_err, index, y_c, half_width, rho):
     return res
 
 
+def linearised_design(region: RegionFit, y):
+    """Columns ∂g/∂A, ∂g/∂κ of the fitted law at its optimum, at y: the smooth
+    model of the region, linearised, for layer_errors.py."""
+    u = np.asarray(y, float) - region.y_c
+    return np.column_stack([shape_of(region.kappa, u),
+                            region.A * _shape_slope(region.kappa, u)])
+
+
 def interface_mask(y_frac, interface, skip_layers, n_layers=None):
     """True for layers at least ``skip_layers`` layer thicknesses (measured
     from the layer centre) away from every interface (0, y_int, 1)."""

@@ -30,7 +30,7 @@ from .extrapolate import FitError, fit_line, select_small_x
 
 MEASURED_WITH_ERRORS = ("phi", "mu_eff", "sxx_syy", "szz_syy", "syy")
 MEASURED_SCALARS = ("inertia", "shear_rate", "dt", "diameter", "max_overlap",
-                    "mean_sweeps", "n_samples", "wall_seconds")
+                    "mean_sweeps", "n_samples", "wall_seconds", "transient")
 BOX_COLUMNS = ("Lx", "Ly", "Lz")
 
 INPUT_COLUMNS = {

@@ -28,8 +28,12 @@ fit uses):
 
 The criterion (STEADY_CRITERION): a system is steady when its strong
 material (the higher friction) shows no drift resolved at
-verdicts.RESOLVED_SIGMA, neither in Φ nor in γ̇.  A system that fails it, or
-whose frames are too few to test it, is flagged.
+verdicts.RESOLVED_SIGMA, neither in Φ nor in γ̇.  A system that fails it is
+flagged, and so is one where it cannot be tested: too few frames, or frames
+of the strong material so correlated (lag-1 correlation at MAX_RHO) that a
+half of the window holds hardly one independent sample, which happens when
+the strong material has moved too little local strain; an error from such a
+half would make any drift look unresolved.
 """
 from __future__ import annotations
 
@@ -39,6 +43,7 @@ import numpy as np
 
 from . import verdicts
 
+STEADY, DRIFTING, NOT_SHOWN = "steady", "drifting", "not_shown"
 MIN_FRAMES_PER_HALF = 4     # fewer: no drift is measured (the half has no error)
 MAX_RHO = 0.95              # a larger lag-1 correlation: the frames are too few to tell
 STEADY_CRITERION = (f"no drift of the strong material's mean Φ or mean γ̇/γ̇_glob "
@@ -87,7 +92,8 @@ def half_drift(strain, series, start, end):
     z = verdicts.significance(m2 - m1, err)
     return {"first_half": m1, "second_half": m2, "drift": m2 - m1, "drift_err": err,
             "z": z, "verdict": verdicts.verdict(z, "rises", "falls")["text"],
-            "lag_one_correlation": rho, "frames": [int(first.size), int(second.size)]}
+            "lag_one_correlation": rho, "correlation_at_cap": bool(rho >= MAX_RHO),
+            "frames": [int(first.size), int(second.size)]}
 
 
 def local_strain(shear_rate_ratio, layers, window_strain):
@@ -98,6 +104,11 @@ def local_strain(shear_rate_ratio, layers, window_strain):
             "least": float(np.min(ratio)) * window_strain}
 
 
+def absent_drift():
+    return {"absent": f"fewer than {MIN_FRAMES_PER_HALF} frames in a half of the averaging "
+                      f"window (the run wrote none there: output.snapshot_strain)"}
+
+
 def material_steadiness(history, profile_ratio, layers, start, end):
     """Local strain and drifts of one material. ``history``: the layer history
     table (strain, layer, phi, shear_rate_ratio); ``layers``: the material's
@@ -105,7 +116,7 @@ def material_steadiness(history, profile_ratio, layers, start, end):
     layers = np.asarray(layers, bool)
     out = {"local_strain": local_strain(profile_ratio, layers, end - start)}
     if history is None:
-        return out
+        return dict(out, drift_phi=absent_drift(), drift_shear_rate_ratio=absent_drift())
     strain = history.get("strain")
     index = history.get("layer").astype(int)
     frames = np.unique(strain)
@@ -113,27 +124,31 @@ def material_steadiness(history, profile_ratio, layers, start, end):
     for name in ("phi", "shear_rate_ratio"):
         values = history.get(name)
         per_frame = np.array([np.mean(values[(strain == s) & pick]) for s in frames])
-        out[f"drift_{name}"] = half_drift(frames, per_frame, start, end)
+        out[f"drift_{name}"] = half_drift(frames, per_frame, start, end) or absent_drift()
     return out
 
 
 def system_steadiness(history, profile_ratio, materials, strong, start, end):
     """Per material (``materials``: name -> layer mask) the measures above,
-    and the criterion on the ``strong`` one: {steady, verdict, flagged}."""
+    and the criterion on the ``strong`` one: {state (STATES), verdict, flagged}."""
     out = {"window": [float(start), float(end)], "criterion": STEADY_CRITERION,
            "strong_material": strong,
            "frames": int(np.unique(history.get("strain")).size) if history is not None else 0}
     for name, mask in materials.items():
         out[name] = material_steadiness(history, profile_ratio, mask, start, end)
     drifts = [out[strong].get(f"drift_{n}") for n in ("phi", "shear_rate_ratio")]
-    if any(d is None for d in drifts):
-        out["steady"] = None
+    if any("absent" in d for d in drifts):
+        out["state"] = NOT_SHOWN
         out["verdict"] = (f"not shown: fewer than {MIN_FRAMES_PER_HALF} frames in a half "
                           f"of the window (output.snapshot_strain)")
+    elif any(d["correlation_at_cap"] for d in drifts):
+        out["state"] = NOT_SHOWN
+        out["verdict"] = (f"not shown: the strong material's frames stay correlated over a "
+                          f"half of the window (lag-1 correlation at {MAX_RHO:g}; local "
+                          f"strain {out[strong]['local_strain']['mean']:.2g})")
     else:
         worst = max(abs(d["z"]) if d["z"] is not None else math.inf for d in drifts)
-        out["steady"] = bool(worst < verdicts.RESOLVED_SIGMA)
-        out["verdict"] = (f"{'steady' if out['steady'] else 'drifting'}: largest drift of "
-                          f"the strong material {worst:.1f}σ")
-    out["flagged"] = out["steady"] is not True
+        out["state"] = STEADY if worst < verdicts.RESOLVED_SIGMA else DRIFTING
+        out["verdict"] = f"{out['state']}: largest drift of the strong material {worst:.1f}σ"
+    out["flagged"] = out["state"] != STEADY
     return out

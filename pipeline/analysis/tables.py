@@ -141,6 +141,8 @@ class Tables:
     contacts: Table  # force-carrying contacts of the snapshot's frame
     critical: dict
     provenance: dict
+    # per system its layer_history_<s>.csv (layer_history.py), None without frames
+    layer_histories: dict = None
 
     @property
     def directory(self) -> Path:
@@ -157,6 +159,11 @@ class Tables:
         for k, col in self.systems.columns.items():
             out[k] = col[i].item() if col.dtype.kind in "fiu" else str(col[i])
         return out
+
+
+def optional_csv(path: Path):
+    """A table that a run writes only with frames: its Table, or None."""
+    return read_csv(path) if Path(path).is_file() else None
 
 
 def load_tables(results, profile) -> Tables:
@@ -181,7 +188,9 @@ def load_tables(results, profile) -> Tables:
                     snapshot=t["snapshot.csv"], snapshot_meta=snapshot_meta,
                     contacts=t["contacts.csv"],
                     critical=critical,
-                    provenance=read_json(directory / "provenance.json"))
+                    provenance=read_json(directory / "provenance.json"),
+                    layer_histories={s: optional_csv(directory / f"layer_history_{s}.csv")
+                                     for s in SYSTEMS})
     for s in SYSTEMS:
         tables.system(s)  # every system must have its row
     return tables

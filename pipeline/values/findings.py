@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis import layer_errors
 from ..analysis.measured import finite, from_record, mean_of, measured
 from ..analysis.profile_fits import SystemFit
+from ..analysis.verdicts import significance, verdict, verdict_of
 from ..analysis.tables import Table, Tables, material
 
 # frictions at which μ_eff − μ_crit of the friction sweep is measured
@@ -17,7 +19,8 @@ EXCESS_FRICTIONS = (0.1, 0.2, 0.5)
 CRIT_FIELDS = ("phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit",
                "slope_phi", "slope_mu", "slope_sxx_syy", "slope_szz_syy")
 CRIT_FIT_INFO = ("friction", "dispersity", "n_fit_points", "fit_I_max", "fit_inertia",
-                 "reduced_chi2", "excluded_ordered")
+                 "reduced_chi2", "excluded_ordered", "excluded_near_cut", "slope_signs",
+                 "wrong_sign_slopes")
 
 
 def _cell(table: Table, i: int, name: str):
@@ -54,7 +57,9 @@ def naive_picture(tables: Tables, system: str) -> dict:
     return {"system": system, "inertia_global": float(row["inertia"]),
             "inertia_lower": I_lo, "tau": tau,
             "mu_crit_lower": from_record(lo["mu_crit"]), "mu_crit_upper": mu_c_up,
-            "upper_flows": bool(tau.nominal_value >= mu_c_up.nominal_value),
+            # τ − μ_crit,up > 0 by 2σ: the upper material flows
+            "upper_flows": verdict_of((tau - mu_c_up).nominal_value, (tau - mu_c_up).std_dev,
+                                      "upper flows", "upper does not flow"),
             "strain_ratio_lower": 1.0 / interface}
 
 
@@ -81,6 +86,9 @@ def system_entry(tables: Tables, fit: SystemFit, name: str) -> dict:
         out[f"C_{side}"] = measured(reg.kappa, reg.kappa_err)
         out[f"shape_{side}"] = reg.shape
         out[f"curvature_significance_{side}"] = reg.significance
+        # cos (κ < 0) or cosh (κ > 0), resolved only at 2σ from flat
+        out[f"shape_verdict_{side}"] = verdict(significance(-reg.kappa, reg.kappa_err),
+                                               "cos", "cosh")
         out[f"y_c_{side}"] = reg.y_c
         out[f"half_width_{side}"] = reg.half_width
         out[f"r2_{side}"] = reg.r2
@@ -88,6 +96,10 @@ def system_entry(tables: Tables, fit: SystemFit, name: str) -> dict:
         out[f"n_fit_{side}"] = reg.n_points
         out[f"at_bound_{side}"] = reg.at_bound
     out["A_lo_over_A_up"] = out["A_lo"] / out["A_up"]
+    # both materials shear: the smaller amplitude (the middle of the strong
+    # material for a cosh) above zero
+    weaker = min((out["A_lo"], out["A_up"]), key=lambda a: a.nominal_value)
+    out["both_materials_shear"] = verdict_of(weaker.nominal_value, weaker.std_dev)
     for side, mu in (("lower", row["friction"]), ("upper", row["friction_upper"])):
         mc = from_record(material(tables.critical, mu)["mu_crit"])
         out[f"mu_crit_{side}"] = mc
@@ -95,22 +107,27 @@ def system_entry(tables: Tables, fit: SystemFit, name: str) -> dict:
     return out
 
 
-def phi_profile(tables: Tables, fit: SystemFit, name: str) -> dict:
+def phi_profile(tables: Tables, fit: SystemFit, name: str, error_models: dict) -> dict:
     """Mean Φ(y) of the fitted layers of each material against its Φ_crit;
-    error: the standard error of that mean from the scatter of the layers."""
+    error: from the layer error model of that material (``error_models``:
+    material -> LayerErrorModel of its Φ; block errors widened to the scatter,
+    neighbouring layers correlated; pipeline/analysis/layer_errors.py)."""
     prof = tables.profiles[name]
     row = tables.system(name)
-    phi = prof.get("phi")
+    phi, phi_err = prof.get("phi"), prof.err("phi")
     out = {}
     for side, region, mu in (("lower", fit.lower, row["friction"]),
                              ("upper", ~fit.lower, row["friction_upper"])):
-        layers = phi[region & fit.used]
-        mean = measured(np.mean(layers), np.std(layers, ddof=1) / np.sqrt(layers.size))
+        layers = region & fit.used
+        mean = measured(np.mean(phi[layers]),
+                        layer_errors.mean_error(phi_err[layers], error_models[side]["phi"]))
         pc = from_record(material(tables.critical, mu)["phi_crit"])
         out[side] = {"friction": float(mu), "phi": mean, "phi_crit": pc,
                      "phi_minus_phi_crit": mean - pc}
-    out["lower_minus_upper"] = out["lower"]["phi"] - out["upper"]["phi"]
-    out["order_reversed"] = bool(out["lower_minus_upper"].nominal_value < 0)
+    diff = out["lower"]["phi"] - out["upper"]["phi"]
+    out["lower_minus_upper"] = diff
+    # reversed: the weaker (lower) material the looser one, Φ_lo < Φ_up by 2σ
+    out["order_reversed"] = verdict_of(-diff.nominal_value, diff.std_dev)
     return out
 
 
@@ -171,12 +188,16 @@ def friction_sweep(tables: Tables) -> dict:
     poly_mono = {}
     ip, im = np.nonzero(disp == "poly")[0], np.nonzero(disp == "mono")[0]
     for name in ("phi", "mu_eff", "sxx_syy", "szz_syy"):
-        col = fr.get(name)
-        diffs = [col[i] - col[j[0]] for i in ip
+        diffs = [_cell(fr, i, name) - _cell(fr, j[0], name) for i in ip
                  for j in [im[np.abs(mu[im] - mu[i]) < 1e-9]] if j.size]
         if diffs:
-            poly_mono[name] = {"max_abs_difference": float(np.max(np.abs(diffs))),
-                               "mean_difference": float(np.mean(diffs)),
+            mean = mean_of(diffs)
+            poly_mono[name] = {"max_abs_difference": float(np.max([abs(d.nominal_value)
+                                                                  for d in diffs])),
+                               "mean_difference": mean.nominal_value,
+                               "mean_difference_measured": mean,
+                               # the mean over the shared frictions away from 0 by 2σ
+                               "differ": verdict_of(abs(mean.nominal_value), mean.std_dev, "differ"),
                                "n_common": len(diffs)}
     phi = fr.get("phi")
     span = {"phi_min": float(np.min(phi)), "phi_max": float(np.max(phi)),

@@ -8,7 +8,8 @@ The schema is written below as an outline, one key a line:
 Kinds: ``n`` number, ``i`` integer, ``s`` string, ``b`` boolean, ``o`` any
 object, ``m`` a measured value ``{"mean": number, "err": number or null}``,
 ``m?`` measured or ``{"absent": "<reason>"}`` (``stage.name_absent``),
-``enum:a,b``, ``@name`` the ``$defs`` block ``name``, ``{}`` an object whose
+``enum:a,b``, ``@name`` the ``$defs`` block ``name`` (``@name?``: or
+``{"absent": "<reason>"}``), ``{}`` an object whose
 keys are the lines indented under it, ``X[]`` an array of X (``n?[]``: items
 may be null), ``*X`` an object keyed by any name (systems, frictions, ...)
 with values X, described after ``::``.  An object's keys are closed and all
@@ -45,6 +46,7 @@ def region(side, where):
     shape_{side} enum:cos,cosh the shape the fit found for {m} (sign of C)
     curvature_significance_{side} n |C|/σ_C of {m}: how far from a flat profile [–]
       + (null: σ_C unknown)
+    shape_verdict_{side} @verdict cos or cosh for {m} with |C|/σ_C; not resolved below 2σ
     y_c_{side} n centre y_c of {m} (fixed at its middle) [L]
     half_width_{side} n half the thickness of {m} [L]
     r2_{side} n R² of the fit of {m} [–] (null: the fitted layers are all equal)
@@ -86,8 +88,54 @@ critical {} I → 0 limits of one material or of the inertia sweep; copied from 
     fit_inertia n[] measured I of the fitted runs [–]
     reduced_chi2 *n χ²/dof of each intercept's line fit; errors were scaled by max(1, χ²_red)
       + :: χ²/dof [–] (null: a line through 2 points has no degrees of freedom)
-    excluded_ordered s[] runs left out of the fits because their final frame is ordered (bond
-      + order Q6 above pipeline/analysis/ordering.py's ORDERED_Q6)
+    excluded_ordered s[] runs left out of the fits because their Q6 history is ordered (bond
+      + order Q6 above pipeline/analysis/ordering.py's ORDERED_Q6 in a frame of the window)
+    excluded_near_cut s[] runs left out because their Q6 came within ORDER_MARGIN of the cut
+    slope_signs {} the signs of the slopes (pipeline/analysis/stage.py slope_signs)
+        slope_phi @slope_sign dΦ/dI
+        slope_mu @slope_sign dμ_eff/dI
+    wrong_sign_slopes s[] the slopes of the wrong sign: the series is flagged
+verdict {} a yes/no answer with its significance (pipeline/analysis/verdicts.py)
+    answer s the answer, or 'not resolved' below 2σ
+    sigma n |value|/σ of what decides it [σ] (null: no error)
+    text s the answer with its significance, e.g. 'yes (3.1σ)'
+slope_sign {} the sign of a critical series' slope against the one disordered flow has
+    expected enum:negative,positive dΦ/dI < 0, dμ_eff/dI > 0
+    z n slope/σ in the expected direction (< 0: wrong sign) [σ] (null: no error)
+    wrong_sign b the slope has the other sign (at any significance)
+    verdict s 'expected sign', 'wrong sign' or 'not resolved', with the significance
+drift {} the drift of a material's mean between the halves of the averaging window
+  + (pipeline/analysis/steadiness.py)
+    first_half n mean over the first half's frames
+    second_half n mean over the second half's frames
+    drift n second − first
+    drift_err n its error: AR(1)-corrected standard errors of both halves
+    z n drift/drift_err [σ] (null: no error)
+    verdict s 'rises', 'falls' or 'not resolved', with the significance
+    lag_one_correlation n lag-1 correlation of successive frames used in the errors [–]
+    correlation_at_cap b the correlation hit its cap: a half holds hardly one independent frame
+    frames i[] frames in the first and second half
+material_steadiness {} local strain and drift of one material of a system
+    local_strain {} local strain accumulated in the averaging window [–]
+        mean n mean γ̇/γ̇_glob of the material's fitted layers times the window's strain
+        least n the same for its least-sheared layer
+    drift_phi @drift? drift of the material's mean Φ
+    drift_shear_rate_ratio @drift? drift of its mean γ̇/γ̇_glob
+layer_error_model {} block errors of a profile against its scatter about a smooth fit
+  + (pipeline/analysis/layer_errors.py)
+    n_layers i layers of the material
+    dof i degrees of freedom of the smooth fit
+    chi2red_block n χ²/ν with the block errors (before the error model) [–]
+    neighbour_correlation n lag-1 correlation of neighbouring layers (one per quantity, all
+      + systems) [–]
+    expected_chi2red n tr M/ν: the χ²/ν right block errors would give with that correlation [–]
+    scale n factor s ≥ 1 the material's layer errors are widened by: sqrt(max(1, χ²/tr M)) [–]
+    widened b s > 1
+    chi2red_after n χ²/ν with the widened errors (after the error model) [–]
+    block_errors_too_small @verdict whether χ² exceeds tr M: (χ² − tr M)/sqrt(2 tr M²)
+material_layer_errors {} the layer error model of one material
+    phi @layer_error_model Φ(y) about a quadratic in y
+    shear_rate_ratio @layer_error_model γ̇(y)/γ̇_glob about the cos/cosh fit (linearised)
 friction_end {} the friction-sweep run at one end of the friction range (friction.csv)
     friction n its contact friction [–]
     szz_weakening m 1 − σzz/σyy [–]
@@ -95,7 +143,8 @@ friction_end {} the friction-sweep run at one end of the friction range (frictio
     szz_syy m σzz/σyy [–]
 phi_material {} Φ(y) of one material of system A
     friction n its contact friction [–]
-    phi m mean Φ of its fitted layers (error: standard error from the scatter of those layers) [–]
+    phi m mean Φ of its fitted layers (error: the layer error model, block errors widened to
+      + the scatter and neighbouring layers correlated) [–]
     phi_crit m its Φ_crit (critical.json) [–]
     phi_minus_phi_crit m Φ − Φ_crit [–]
 monte_carlo {} error propagation
@@ -176,8 +225,12 @@ runs {} the runs in the tables (one row per run) and provenance.json
     missing_runs i runs of the profile not in the tables
     config_values *[] every distinct value of each numerics/output/drive key over the runs'
       + resolved configs (provenance.json)
-    ordered_runs s[] runs of any table whose final frame is ordered (Q6 above ORDERED_Q6,
-      + pipeline/analysis/ordering.py)
+    ordered_runs s[] runs of any table whose Q6 history is ordered (Q6 above ORDERED_Q6 in a
+      + frame, pipeline/analysis/ordering.py)
+    near_cut_runs o[] runs whose Q6 came within the margin of the cut (left out of the
+      + critical fits): run folder and peak Q6
+    ordered_q6 n the cut ORDERED_Q6 [–]
+    near_cut_q6 n ORDERED_Q6 − ORDER_MARGIN: above it a run is near the cut [–]
 materials *@critical keyed by contact friction: the short monodisperse inertia series of each
   + material :: one material
 inertia_sweep @critical the μ = 0.2 polydisperse shear-rate series
@@ -208,6 +261,8 @@ poly_vs_mono *{} keyed by observable (phi, mu_eff, sxx_syy, szz_syy) :: poly min
   + frictions both dispersities share (friction.csv)
     max_abs_difference n largest |poly − mono| [–]
     mean_difference n mean poly − mono [–]
+    mean_difference_measured m the same with its error (the runs' errors) [–]
+    differ @verdict whether the mean difference is resolved (|mean|/σ)
     n_common i frictions compared
 friction_sweep_phi_span {} range of the friction sweep (friction.csv)
     phi_min n smallest Φ [–]
@@ -231,6 +286,20 @@ systems *{} keyed by system A, B, C :: one two-material system: systems.csv row,
       + estimated from the fit residuals and used in the fits [–]""" + region(
     "lo", "lower material [0, y_int)") + region("up", "upper material [y_int, Ly)") + """
     A_lo_over_A_up m A_lo/A_up, errors of both fits propagated [–]
+    both_materials_shear @verdict the smaller amplitude of the two above zero (its A/σ_A)
+    steadiness {} steady state shown, not assumed (pipeline/analysis/steadiness.py)
+        window n[] strain at the start and end of the averaging window [–]
+        criterion s the criterion (= steadiness_criterion)
+        strong_material enum:lower,upper the material of the higher friction
+        frames i frames of the layer history in the window
+        lower @material_steadiness lower material
+        upper @material_steadiness upper material
+        state enum:steady,drifting,not_shown the criterion's answer
+        verdict s the answer with the largest drift in σ, or why not shown
+        flagged b not shown steady (drifting or not shown): marked in the figures
+    layer_errors {} the layer error model of each material (pipeline/values/profile_checks.py)
+        lower @material_layer_errors lower material
+        upper @material_layer_errors upper material
     mu_crit_lower m μ_crit of the lower material (critical.json) [–]
     mu_crit_upper m μ_crit of the upper material (critical.json) [–]
     mu_eff_minus_mu_crit_lower m μ_eff − μ_crit,lower [–]
@@ -239,13 +308,15 @@ systems_mu_eff {} μ_eff of the systems
     mean n mean over systems [–]
     spread n max − min [–]
     n i systems
+steadiness_criterion s the steadiness criterion the systems are tested with
+unsteady_systems s[] systems whose steadiness is flagged
 profile_shapes s the fitted shapes of every system, in words
 phi_profile_A {} solid fraction profile of system A (profile_A.csv, pipeline/values/findings.py
   + phi_profile)
     lower @phi_material lower material
     upper @phi_material upper material
     lower_minus_upper m Φ_lo − Φ_up [–]
-    order_reversed b the lower (weaker) material is the looser one
+    order_reversed @verdict the lower (weaker) material is the looser one: Φ_up − Φ_lo over its σ
 naive {} local μ_eff(I) rheology applied to system A (pipeline/values/findings.py naive_picture)
     system s system
     inertia_global n I_glob [–]
@@ -253,7 +324,7 @@ naive {} local μ_eff(I) rheology applied to system A (pipeline/values/findings.
     tau m τ = μ_crit,lo + slope_mu,lo · I_lo [–]
     mu_crit_lower m μ_crit below [–]
     mu_crit_upper m μ_crit above [–]
-    upper_flows b τ ≥ μ_crit,up
+    upper_flows @verdict τ > μ_crit,up: (τ − μ_crit,up)/σ
     strain_ratio_lower n γ_lo/γ_glob = Ly/y_int [–]
 model {} the nonlocal model (pipeline/models/nonlocal_model.py predict, see
   + pipeline/models/NONLOCAL_MODEL.md): ℓ² g'' = (μ_crit(y) − τ) g
@@ -421,6 +492,9 @@ def node(kind, desc, children):
         if kind.endswith("?[]"):
             item, why = nullable(item, why), None
         schema = {"type": "array", "description": desc, **({"items": item} if item else {})}
+    elif kind.startswith("@") and kind.endswith("?"):
+        schema = {"oneOf": [{"$ref": f"#/$defs/{kind[1:-1]}"}, {"$ref": "#/$defs/absent"}],
+                  "description": desc}
     elif kind.startswith("@") or kind in REFS:
         schema = {"$ref": f"#/$defs/{REFS.get(kind) or kind[1:]}", "description": desc}
     elif kind.startswith("enum:"):

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import ordering
+from ..analysis import ordering, steadiness
 from ..models import fluidity_model, nonlocal_model
-from . import findings, model_comparison, paper_comparison
+from . import findings, model_comparison, paper_comparison, profile_checks
 from . import schema as values_schema
 from ..analysis.measured import jsonable
 from ..analysis.profile_fits import fit_system
@@ -73,15 +73,23 @@ def measured_profiles(tables: Tables) -> dict:
                 "err": tables.profiles[s].err("shear_rate_ratio").tolist()} for s in SYSTEMS}
 
 
+def order_states(table) -> list:
+    """order_state of each row (ordering.py), from its q6 alone where the
+    table has no history (an older table, or a run without trajectory)."""
+    states = table["order_state"] if "order_state" in table else [""] * len(table)
+    return [str(s) if str(s) not in ("", "nan") else ordering.state_of_history([q])
+            for s, q in zip(states, table.get("q6"))]
+
+
 def critical_series(tables: Tables) -> list:
     """Rows of critical_runs.csv (friction, inertia, mu_eff, mu_eff_err): the
-    measured μ(I) of the disordered flow, so without the runs that ended
-    ordered (q6, ordering.py), as in the critical fits."""
+    measured μ(I) of the disordered flow, so without the runs whose Q6
+    history is ordered or near the cut (ordering.py), as in the critical fits."""
     t = tables.critical_runs
     return [{"friction": f, "inertia": i, "mu_eff": m, "mu_eff_err": e}
-            for f, i, m, e, q in zip(t.get("friction"), t.get("inertia"), t.get("mu_eff"),
-                                     t.err("mu_eff"), t.get("q6"))
-            if not ordering.is_ordered(q)]
+            for f, i, m, e, s in zip(t.get("friction"), t.get("inertia"), t.get("mu_eff"),
+                                     t.err("mu_eff"), order_states(t))
+            if ordering.is_trusted_disordered(s)]
 
 
 def run_statistics(tables: Tables) -> dict:
@@ -91,10 +99,19 @@ def run_statistics(tables: Tables) -> dict:
     overlap = np.concatenate([t.get("max_overlap") for t in runs])
     sweeps = np.concatenate([t.get("mean_sweeps") for t in runs])
     prov = tables.provenance
-    ordered = sorted(str(d) for t in runs if "run_dir" in t
-                     for d, q in zip(t["run_dir"], t.get("q6")) if ordering.is_ordered(q))
+    def runs_in(state):
+        return sorted(str(d) for t in runs if "run_dir" in t
+                      for d, s in zip(t["run_dir"], order_states(t)) if s == state)
+
+    near = [{"run": str(d), "q6_max": float(peak if np.isfinite(peak) else last)}
+            for t in runs if "run_dir" in t
+            for d, s, peak, last in zip(t["run_dir"], order_states(t), t.get("q6_max"),
+                                        t.get("q6"))
+            if s == ordering.NEAR_CUT]
     return {"count": int(wall.size), "wall_hours": float(np.sum(wall)) / 3600.0,
-            "ordered_runs": ordered,
+            "ordered_runs": runs_in(ordering.ORDERED),
+            "near_cut_runs": near,
+            "ordered_q6": ordering.ORDERED_Q6, "near_cut_q6": ordering.NEAR_CUT_Q6,
             "max_overlap": float(np.max(overlap)), "mean_sweeps": float(np.mean(sweeps)),
             "simulator_version": prov["simulator_version"],
             "missing_runs": prov["missing_runs"],
@@ -110,7 +127,12 @@ def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,
                  paper_numbers=None) -> dict:
     crit = tables.critical
     fits = fit_profiles(tables, skip_layers)
+    error_models = profile_checks.layer_error_models(tables, fits)
+    error_records = profile_checks.layer_error_records(error_models)
     systems = {s: findings.system_entry(tables, fits[s], s) for s in SYSTEMS}
+    for s in SYSTEMS:
+        systems[s]["steadiness"] = profile_checks.system_steadiness(tables, fits[s], s)
+        systems[s]["layer_errors"] = error_records[s]
     fs = findings.friction_sweep(tables)
     sweep = findings.critical_entry(crit["inertia_sweep"])
     kinds = np.char.strip(tables.inertia["kind"].astype(str))
@@ -129,9 +151,11 @@ def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,
         "poly_vs_mono": fs["poly_vs_mono"],
         "friction_sweep_phi_span": fs["phi_span"],
         "systems": systems,
+        "steadiness_criterion": steadiness.STEADY_CRITERION,
+        "unsteady_systems": profile_checks.unsteady_systems(systems),
         "systems_mu_eff": findings.systems_mu_eff(systems),
         "profile_shapes": profile_shapes(systems),
-        "phi_profile_A": findings.phi_profile(tables, fits["A"], "A"),
+        "phi_profile_A": findings.phi_profile(tables, fits["A"], "A", error_models["A"]),
         "naive": findings.naive_picture(tables, "A"),
     }
     values["model"] = nonlocal_model.predict(crit, model_inputs(tables, systems))

@@ -172,6 +172,13 @@ FRICTION_SWEEP = (0.0, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 PROFILE_NOISE = 0.03
 
 
+def _steady_history(rng, y_frac, phi, g, frames=np.arange(2.0, 8.0, 0.1)):
+    """Rows of a layer history without drift: the profile plus frame noise."""
+    return [{"strain": s, "layer": l, "y_frac": y_frac[l],
+             "phi": phi[l] + rng.normal(0, 0.005), "shear_rate_ratio": g[l] + rng.normal(0, 0.3)}
+            for s in frames for l in range(len(y_frac))]
+
+
 def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
     """Write a complete synthetic ``root/<profile>/tables/`` and return root."""
     root = Path(root)
@@ -243,7 +250,8 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
                      "Ly": Ly, "Lz": Lz, "phi": 0.59, "phi_err": 2e-4,
                      "mu_eff": mu_eff, "mu_eff_err": 0.003, "sxx_syy": 1.0,
                      "sxx_syy_err": 0.004, "szz_syy": 0.9, "szz_syy_err": 0.004,
-                     "syy": 1.0, "syy_err": 0.002, **RUN_COST})
+                     "syy": 1.0, "syy_err": 0.002, "strain": 8.0, "transient": 2.0,
+                     **RUN_COST})
         y, y_frac, g, _, _ = two_material_profile(n_layers, Ly, interface, k_lo,
                                                   k_up, ratio)
         g = g + correlated_noise(rng, n_layers, PROFILE_NOISE)
@@ -269,9 +277,13 @@ def write_synthetic_results(root, profile="synthetic", seed=1, n_layers=40):
         header = ["y", "y_frac", "vx", "shear_rate_ratio", "phi", "tau", "syy",
                   "friction", "shear_rate_ratio_err", "phi_err"]
         _write_csv(tables / f"profile_{name}.csv", header, prow)
+        if name == "A":   # frames through the window for A only: B, C are not shown steady
+            _write_csv(tables / "layer_history_A.csv",
+                       ["strain", "layer", "y_frac", "phi", "shear_rate_ratio"],
+                       _steady_history(rng, y_frac, phi, g))
     _write_csv(tables / "systems.csv",
                ["system", "friction", "friction_upper", "interface", "inertia",
-                "Lx", "Ly", "Lz"] + vh, rows)
+                "Lx", "Ly", "Lz", "strain", "transient"] + vh, rows)
 
     # --- snapshot -------------------------------------------------------------
     snap, box = _snapshot(rng)

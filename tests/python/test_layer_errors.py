@@ -42,7 +42,7 @@ def test_block_errors_three_times_too_small_are_widened_by_three():
     assert np.mean(scale2) == pytest.approx(9.0, rel=0.15)
     assert np.mean([m.rho for m, _, _ in runs]) == pytest.approx(RHO, abs=0.1)
     # "too small" is resolved in nearly every realisation
-    assert np.mean([m.record()["block_errors_too_small"].startswith("yes")
+    assert np.mean([m.record()["block_errors_too_small"]["answer"] == "yes"
                     for m, _, _ in runs]) > 0.9
     assert all(m.chi2red_after <= 1.0 + 1e-12 for m, _, _ in runs)
 
@@ -63,7 +63,7 @@ def test_right_block_errors_are_rarely_widened_and_never_shrunk():
     scales = np.array([m.scale for m, _, _ in runs])
     assert np.all(scales >= 1.0)
     assert np.mean(scales > 1.5) < 0.03
-    assert np.mean([m.record()["block_errors_too_small"].startswith("yes")
+    assert np.mean([m.record()["block_errors_too_small"]["answer"] == "yes"
                     for m, _, _ in runs]) < 0.1
     pulls = np.array([d / e for _, d, e in runs])
     assert np.std(pulls) == pytest.approx(1.0, abs=0.15)

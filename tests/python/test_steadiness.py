@@ -58,6 +58,9 @@ def test_a_steady_correlated_series_rarely_shows_a_resolved_drift():
 
 def test_too_few_frames_give_no_drift():
     assert steadiness.half_drift([2.0, 3.0, 6.0, 7.0], [0.6] * 4, 2.0, 8.0) is None
+    masks = {"lower": np.arange(10) < 5, "upper": np.arange(10) >= 5}
+    got = steadiness.system_steadiness(None, np.ones(10), masks, "upper", 2.0, 8.0)
+    assert "absent" in got["upper"]["drift_phi"]
 
 
 def _frame(positions, velocities, radius, box):
@@ -101,11 +104,30 @@ def test_a_system_whose_strong_material_drifts_is_flagged():
     ratio = np.array([1.7] * 5 + [0.3] * 5)
     masks = {"lower": np.arange(10) < 5, "upper": np.arange(10) >= 5}
     steady = steadiness.system_steadiness(_history(0.0), ratio, masks, "upper", 2.0, 8.0)
-    assert steady["steady"] is True and steady["flagged"] is False
+    assert steady["state"] == steadiness.STEADY and steady["flagged"] is False
     assert steady["upper"]["local_strain"]["mean"] == pytest.approx(0.3 * 6.0)
     drifting = steadiness.system_steadiness(_history(0.002), ratio, masks, "upper", 2.0, 8.0)
-    assert drifting["steady"] is False and drifting["flagged"] is True
+    assert drifting["state"] == steadiness.DRIFTING and drifting["flagged"] is True
     assert drifting["upper"]["drift_phi"]["drift"] == pytest.approx(0.006, abs=0.001)
     assert abs(drifting["lower"]["drift_phi"]["z"]) < 3
     unmeasured = steadiness.system_steadiness(None, ratio, masks, "upper", 2.0, 8.0)
-    assert unmeasured["steady"] is None and unmeasured["flagged"] is True
+    assert unmeasured["state"] == steadiness.NOT_SHOWN and unmeasured["flagged"] is True
+
+
+def test_a_strong_material_frozen_over_the_window_is_not_shown_steady():
+    # Φ of the upper layers follows a random walk barely moving between
+    # frames: no drift is resolved against its huge error, but the window
+    # holds hardly one independent sample, so the system is not called steady.
+    history = _history(0.0)
+    rng = np.random.default_rng(8)
+    strain = history.get("strain")
+    walk = np.cumsum(rng.normal(0, 1e-4, np.unique(strain).size))
+    upper = history.get("layer") >= 5
+    frame = np.searchsorted(np.unique(strain), strain)
+    history.columns["phi"] = np.where(upper, 0.61 + walk[frame], history.get("phi"))
+    ratio = np.array([1.7] * 5 + [0.3] * 5)
+    masks = {"lower": np.arange(10) < 5, "upper": np.arange(10) >= 5}
+    got = steadiness.system_steadiness(history, ratio, masks, "upper", 2.0, 8.0)
+    assert got["upper"]["drift_phi"]["correlation_at_cap"]
+    assert got["state"] == steadiness.NOT_SHOWN and got["flagged"] is True
+    assert got["verdict"].startswith("not shown")

@@ -77,10 +77,27 @@ def test_solid_fraction_order_and_naive_picture(synthetic_stage):
     # synthetic A: lower 0.006 below its Φ_crit, upper 0.008 above (bulk layers)
     within_errors(phi["lower"]["phi_minus_phi_crit"], -0.006, z=5)
     within_errors(phi["upper"]["phi_minus_phi_crit"], 0.008, z=5)
-    assert phi["order_reversed"] is True
+    assert phi["order_reversed"]["answer"] == "yes"
+    assert phi["order_reversed"]["text"].startswith("yes (")
     naive = values["naive"]
     assert naive["inertia_lower"] == pytest.approx(5e-4 / 0.5)
-    assert naive["upper_flows"] is False
+    assert naive["upper_flows"]["answer"] in ("upper does not flow", "not resolved")
+
+
+def test_steadiness_and_layer_errors_of_the_systems(synthetic_stage):
+    # synthetic A has a steady layer history, B and C none: not shown, flagged
+    _, values, _ = synthetic_stage
+    steady = {s: values["systems"][s]["steadiness"] for s in "ABC"}
+    assert steady["A"]["frames"] == 60 and steady["A"]["strong_material"] == "upper"
+    assert steady["A"]["upper"]["local_strain"]["mean"] > 0
+    assert steady["B"]["state"] == "not_shown" and steady["B"]["flagged"]
+    assert set(values["unsteady_systems"]) >= {"B", "C"}
+    for s in "ABC":
+        for material in ("lower", "upper"):
+            for quantity in ("phi", "shear_rate_ratio"):
+                model = values["systems"][s]["layer_errors"][material][quantity]
+                assert model["scale"] >= 1.0
+                assert model["chi2red_after"] <= model["chi2red_block"] + 1e-12
 
 
 def test_paper_comparison_rows(synthetic_stage):
