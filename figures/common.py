@@ -251,6 +251,23 @@ class SystemView:
     def lower(self):
         return self.y_frac < self.values["interface"]
 
+    def widened_err(self, err, quantity):
+        """Layer errors after the layer error model (values.json layer_errors):
+        each material's block errors times its widening factor s; the layers
+        next to an interface, in no material's fit, keep their block errors."""
+        err = np.array(err, float)
+        for material, region in (("lower", self.lower), ("upper", ~self.lower)):
+            scale = self.values["layer_errors"][material][quantity]["scale"]
+            err[region & self.used] *= scale
+        return err
+
+    @property
+    def steadiness_flag(self):
+        """'' for a system shown steady, else a short note for its legend
+        entry: 'drifting' or 'steady state not shown' (values.json steadiness)."""
+        state = self.values["steadiness"]["state"]
+        return {"steady": "", "drifting": "drifting"}.get(state, "steady state not shown")
+
     def fit_lines(self, n=200):
         """[(shape, y, g)] of the lower and upper fitted laws over their regions."""
         out = []

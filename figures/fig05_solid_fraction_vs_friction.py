@@ -1,7 +1,9 @@
 """Fig. 5: solid fraction Φ against the contact friction μ; circles:
 polydisperse, squares: monodisperse runs of the friction sweep.  Crosses:
 the I → 0 extrapolations of critical.json (monodisperse materials, and the
-polydisperse inertia sweep), for comparison.
+polydisperse inertia sweep), for comparison; red where the series has a
+slope of the wrong sign (values.json wrong_sign_slopes: flagged, not
+silently used).
 
 ``plot_vs_friction`` is shared with Fig. 6.
 """
@@ -32,18 +34,16 @@ def inertia_label(tab):
 
 
 def crit_points(ctx: Context, key):
-    """(friction, mean, err, dispersity) of the I → 0 extrapolations."""
+    """(friction, mean, err, dispersity, flagged) of the I → 0 extrapolations;
+    flagged: the series has a slope of the wrong sign."""
+    entries = list(ctx.values.get("materials", {}).values()) + [ctx.values.get("inertia_sweep", {})]
     out = []
-    crit = ctx.values
-    for k, entry in crit.get("materials", {}).items():
+    for entry, default in zip(entries, ["mono"] * (len(entries) - 1) + ["poly"]):
         m, e = mean_and_err(entry.get(key))
-        mu = entry.get("friction", k)
+        mu = entry.get("friction")
         if finite(m) and finite(mu):
-            out.append((float(mu), m, e, entry.get("dispersity", "mono")))
-    sweep = crit.get("inertia_sweep", {})
-    m, e = mean_and_err(sweep.get(key))
-    if finite(m) and finite(sweep.get("friction")):
-        out.append((float(sweep["friction"]), m, e, sweep.get("dispersity", "poly")))
+            out.append((float(mu), m, e, entry.get("dispersity", default),
+                        bool(entry.get("wrong_sign_slopes"))))
     return out
 
 
@@ -88,12 +88,13 @@ def plot_vs_friction(ctx: Context, column, crit_key, ylabel, legend_loc, hlines=
                  label=label + inertia_label(tab), zorder=3)
     pts = crit_points(ctx, crit_key)
     labelled = set()
-    for mu, m, e, d in pts:
+    for mu, m, e, d, flagged in pts:
+        name = rf"$I\to0$ fit, {d}" + (", wrong-sign slope" if flagged else "")
         errorbar(ax, np.array([mu]), np.array([m]), np.array([e]),
                  marker="+" if d == "mono" else "x", markersize=6,
-                 markeredgewidth=1.0, color="k", zorder=5,
-                 label=None if d in labelled else rf"$I\to0$ fit, {d}")
-        labelled.add(d)
+                 markeredgewidth=1.0, color="tab:red" if flagged else "k", zorder=5,
+                 label=None if name in labelled else name)
+        labelled.add(name)
     avoid = reference_lines(ax, hlines)
     ax.set_xlabel(LABEL["friction"])
     ax.set_ylabel(ylabel)

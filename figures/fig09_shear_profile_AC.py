@@ -3,7 +3,10 @@
 Lines: the fitted law of each material, A cos(k (y − y_c)) (solid) or
 A cosh(k (y − y_c)) (dotted), whichever shape its fit found (values.json),
 y_c the middle of each region.  Filled symbols: layers used in the fits; open: layers next to an
-interface, left out.  If the nonlocal model has produced a prediction it is
+interface, left out.  Error bars: the block errors widened by each
+material's factor of the layer error model (values.json layer_errors); a
+system whose steady state is not shown (values.json steadiness) says so in
+its legend entry.  If the nonlocal model has produced a prediction it is
 drawn dashed grey: the one-length linear nonlocal model of
 pipeline/models/NONLOCAL_MODEL.md (ℓ² γ̇'' = (μ_crit(y) − τ) γ̇), with μ_crit of each
 material from the homogeneous runs (critical.json) and ℓ calibrated on the
@@ -25,8 +28,9 @@ NAME = "fig09_shear_profile_AC"
 
 def system_label(ctx: Context, s):
     row = ctx.tables.system(s)
+    flag = ctx.system(s).steadiness_flag
     return (rf"{s}: $(\mu_\mathrm{{lo}},\mu_\mathrm{{up}})=({fmt_mu(row['friction'])},"
-            rf"{fmt_mu(row['friction_upper'])})$")
+            rf"{fmt_mu(row['friction_upper'])})$" + (f"\n   ({flag})" if flag else ""))
 
 
 def model_label(ctx: Context) -> str:
@@ -66,7 +70,7 @@ def plot_profiles(ctx: Context, systems, markers):
         color = COLOR[s]
         y = prof.get("y")
         g = prof.get("shear_rate_ratio")
-        err = prof.err("shear_rate_ratio")
+        err = fit.widened_err(prof.err("shear_rate_ratio"), "shear_rate_ratio")
         used = fit.used
         ms = 4.5 if marker == "o" else 4
         errorbar(ax, y[used], g[used], err[used], marker=marker, color=color,

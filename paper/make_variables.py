@@ -14,6 +14,8 @@ paths into the build folder
                           generically: tables -> groups, keys -> rows)
     comparison_table.tex  values.json's paper_comparison rows
     fits_table.tex        cos/cosh fit parameters and fit quality, A/B/C
+    steadiness_table.tex, layer_errors_table.tex   the systems' profile checks
+                          (paper/profile_checks_tables.py)
     model_table.tex, calibration_table.tex   the nonlocal model
     fluidity_table.tex                      both models beside the simulation (pulls)
     provenance.tex        profile, git describe, date, run statistics
@@ -42,9 +44,10 @@ from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 from pipeline.values import schema as values_schema
 from pipeline.values.paper_comparison import PAPER_FIELDS, load_paper_numbers
 
+from .profile_checks_tables import layer_errors_table, steadiness_table
 from .profiles_table import profiles_table
 from .texformat import (NA, fmt_value, key_words, latex_escape, macro_name,
-                        math_or_text, measured_tex, value_tex)
+                        math_or_text, measured_tex, tabular, value_tex)
 
 PAPER_DIR = Path(__file__).resolve().parent
 REPO_ROOT = PAPER_DIR.parent
@@ -101,6 +104,16 @@ SCALARS = {  # macro -> key path in values.json
     "PhiCritLowerA": "phi_profile_A/lower/phi_crit",
     "PhiCritUpperA": "phi_profile_A/upper/phi_crit",
     "PhiOrderReversedA": "phi_profile_A/order_reversed",
+    "PhiLowerMinusUpperA": "phi_profile_A/lower_minus_upper",
+    "NaiveUpperFlows": "naive/upper_flows",
+    "PolyMonoDifferPhi": "poly_vs_mono/phi/differ",
+    "PolyMonoDifferMu": "poly_vs_mono/mu_eff/differ",
+    "PolyMonoMeanPhi": "poly_vs_mono/phi/mean_difference_measured",
+    "PolyMonoMeanMu": "poly_vs_mono/mu_eff/mean_difference_measured",
+    "SteadinessCriterion": "steadiness_criterion",
+    "NearCutQSix": "runs/near_cut_q6",
+    "NeighbourCorrPhi": "systems/A/layer_errors/lower/phi/neighbour_correlation",
+    "NeighbourCorrRate": "systems/A/layer_errors/lower/shear_rate_ratio/neighbour_correlation",
     "NaiveTau": "naive/tau",
     "NaiveInertiaLower": "naive/inertia_lower",
     "NaiveStrainRatioLower": "naive/strain_ratio_lower",
@@ -131,6 +144,11 @@ SYSTEM_FIELDS = {
     "ChiTwoRedUp": "chi2red_up", "Ly": "Ly", "Interface": "interface", "Inertia": "inertia",
     "MuEffMinusMuCritLower": "mu_eff_minus_mu_crit_lower",
     "MuEffMinusMuCritUpper": "mu_eff_minus_mu_crit_upper",
+    "ShapeVerdictLo": "shape_verdict_lo", "ShapeVerdictUp": "shape_verdict_up",
+    "BothShear": "both_materials_shear", "SteadyVerdict": "steadiness/verdict",
+    "LocalStrainUpper": "steadiness/upper/local_strain/mean",
+    "PhiScaleUpper": "layer_errors/upper/phi/scale",
+    "PhiChiTwoBlockUpper": "layer_errors/upper/phi/chi2red_block",
 }
 # per system s: macro + s -> path below model
 MODEL_FIELDS = {
@@ -174,11 +192,13 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         word = "".join(key_words(key))
         out.add("MuCrit" + word, value_tex(entry["mu_crit"]))
         out.add("PhiCrit" + word, value_tex(entry["phi_crit"]))
+        out.add("SlopeSignPhi" + word, latex_escape(entry["slope_signs"]["slope_phi"]["verdict"]))
+        out.add("SlopeSignMu" + word, latex_escape(entry["slope_signs"]["slope_mu"]["verdict"]))
     for name, path in SCALARS.items():
         out.add(name, value_tex(at(values, *path.split("/"))))
     for s in at(values, "systems"):
         for name, key in SYSTEM_FIELDS.items():
-            out.add(name + s, value_tex(at(values, "systems", s, key)))
+            out.add(name + s, value_tex(at(values, "systems", s, *key.split("/"))))
         model = at(values, "model", "systems", s)
         for name, path in MODEL_FIELDS.items():
             out.add(name + s, value_tex(at(model, *path.split("/"))))
@@ -285,11 +305,6 @@ def comparison_table(cells: dict, rows: dict, profile: str) -> str:
 # --------------------------------------------------------------------------
 # Fit and model tables
 # --------------------------------------------------------------------------
-def _table(spec: str, head: list[str], body: list[str]) -> str:
-    return "\n".join([rf"\begin{{tabular}}{{{spec}}}", r"\toprule", " & ".join(head) + r" \\",
-                      r"\midrule", *body, r"\bottomrule", r"\end{tabular}"]) + "\n"
-
-
 def fits_table(values: dict) -> str:
     cols = (("k_lo", r"$k_\mathrm{lo}$"), ("shape_lo", "lower"), ("k_up", r"$k_\mathrm{up}$"),
             ("shape_up", "upper"), ("A_lo_over_A_up", r"$A_\mathrm{lo}/A_\mathrm{up}$"),
@@ -298,7 +313,7 @@ def fits_table(values: dict) -> str:
             ("chi2red_up", r"$\chi^2_{\nu,\mathrm{up}}$"), ("skip_layers", "skip"))
     body = [f"{s} & " + " & ".join(value_tex(v[k]) for k, _ in cols) + r" \\"
             for s, v in at(values, "systems").items()]
-    return _table("@{}l" + "c" * len(cols) + "@{}", ["system"] + [c[1] for c in cols], body)
+    return tabular("@{}l" + "c" * len(cols) + "@{}", ["system"] + [c[1] for c in cols], body)
 
 
 def model_table(values: dict) -> str:
@@ -317,7 +332,7 @@ def model_table(values: dict) -> str:
             body.append(rf" & {label} & " + " & ".join(value_tex(pred[k]) for k, _ in cols) + r" & --- \\")
         body.append(r" & lever rule & " + value_tex(entry["lever_rule_mu_eff"]) + r" & --- & --- & --- & --- \\")
         body.append(r" & parameter-free & --- & --- & --- & --- & " + value_tex(free["k_ratio_model"]) + r" \\")
-    return _table("@{}ll" + "c" * (len(cols) + 1) + "@{}",
+    return tabular("@{}ll" + "c" * (len(cols) + 1) + "@{}",
                   ["system", "source"] + [c[1] for c in cols] + [r"$k_\mathrm{lo}/k_\mathrm{up}$"],
                   [b for b in body if b])
 
@@ -347,7 +362,7 @@ def fluidity_table(values: dict) -> str:
             row = entry["models"][key]
             cells = [value_tex(row[k]["prediction"]) + rf" ({pull_tex(row[k]['pull'])})" for k, _ in cols]
             body.append(rf" & {label} & " + " & ".join(cells) + rf" & {value_tex(row['profile_chi2'], 3)} \\")
-    return _table("@{}ll" + "c" * (len(cols) + 1) + "@{}",
+    return tabular("@{}ll" + "c" * (len(cols) + 1) + "@{}",
                   ["system", "source"] + [c[1] for c in cols] + [r"profile $\chi^2$"],
                   [b for b in body if b])
 
@@ -361,7 +376,7 @@ def calibration_table(values: dict) -> str:
         label = "all systems" if name == "all" else f"system {latex_escape(name)}"
         notes = latex_escape(entry["notes"]) or "--"
         body.append(rf"{label} & {value_tex(entry['ell_over_d'])} & {latex_escape(used)} & {chi} & \footnotesize {notes} \\")
-    return _table(r"@{}l c c c >{\raggedright\arraybackslash}p{0.42\linewidth}@{}",
+    return tabular(r"@{}l c c c >{\raggedright\arraybackslash}p{0.42\linewidth}@{}",
                   ["calibrated on", r"$\ell/d$", "systems", r"$\chi^2$/dof", "notes"], body)
 
 
@@ -479,6 +494,8 @@ def generate(args: argparse.Namespace) -> int:
             "variables.tex": variables_tex(values, cells),
             "comparison_table.tex": comparison_table(cells, rows, args.profile),
             "fits_table.tex": fits_table(values),
+            "steadiness_table.tex": steadiness_table(values),
+            "layer_errors_table.tex": layer_errors_table(values),
             "model_table.tex": model_table(values),
             "calibration_table.tex": calibration_table(values),
             "fluidity_table.tex": fluidity_table(values),

@@ -185,8 +185,18 @@ def measured_tex(rec: dict) -> str:
     return math_or_text(fmt_pm(mean, err)[2])
 
 
+def tabular(spec: str, head: list[str], body: list[str]) -> str:
+    """A booktabs tabular of header cells and body rows (already joined)."""
+    return "\n".join([rf"\begin{{tabular}}{{{spec}}}", r"\toprule", " & ".join(head) + r" \\",
+                      r"\midrule", *body, r"\bottomrule", r"\end{tabular}"]) + "\n"
+
+
 def value_tex(node: Any, sig: int = 3) -> str:
-    """Any leaf of values.json: record, number, bool, text or null."""
+    """Any leaf of values.json: record, verdict, number, bool, text or null.
+    A verdict (pipeline/analysis/verdicts.py) prints its text, which carries
+    its significance: "yes (3.1σ)", "not resolved (0.9σ)"."""
+    if isinstance(node, dict) and "answer" in node and "text" in node:
+        return latex_escape(node["text"])
     if isinstance(node, dict):
         return measured_tex(node)
     text = fmt_value(node, sig)
