@@ -419,6 +419,9 @@ def provenance(profile: str, values: dict) -> str:
         "RunOrderedQSix": fmt_value(ORDERED_Q6),
         "RunOrderedSystemsCount": str(sum(r.startswith("systems/") for r in runs["ordered_runs"])),
         "RunBondFactor": fmt_value(NEIGHBOUR_FACTOR),
+        "RunNearCutCount": str(len(runs["near_cut_runs"])),
+        "RunNearCutList": (", ".join(rf"\texttt{{{latex_escape(r['run'])}}} ($Q_6={fmt_value(r['q6_max'], 2)}$)"
+                                     for r in runs["near_cut_runs"]) or "none"),
         "ValuesOrigin": (r"values.json from the tables in \texttt{" + latex_escape(at(values, "tables"))
                          + "} (profile " + rf"\texttt{{{latex_escape(at(values, 'profile'))}}})"),
     }
