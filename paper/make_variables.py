@@ -278,11 +278,11 @@ def comparison_cells(row: dict) -> dict:
             cells["verdict"] = (rf"consistent, \ensuremath{{{z:.1f}\,\sigma}} apart"
                                 if row["consistent"] else rf"differs by \ensuremath{{{z:.1f}\,\sigma}}")
     elif row["kind"] == "sign":
-        z = row["z_from_zero"]
-        zs = rf", \ensuremath{{{z:.1f}\,\sigma}} from zero" if z is not None else ""
-        cells["sigma"] = "sign ok" if row["sign_agrees"] else "sign differs"
-        cells["verdict"] = ("same sign as in the paper" if row["sign_agrees"]
-                            else "opposite sign to the paper") + zs
+        answer = row["sign_verdict"]
+        cells["sigma"] = ({"same sign as the paper": "sign ok",
+                           "opposite sign to the paper": "sign differs"}
+                          .get(answer["answer"], "not resolved"))
+        cells["verdict"] = value_tex(answer) + " from zero"
     return cells
 
 

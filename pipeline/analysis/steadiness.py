@@ -30,10 +30,11 @@ The criterion (STEADY_CRITERION): a system is steady when its strong
 material (the higher friction) shows no drift resolved at
 verdicts.RESOLVED_SIGMA, neither in Φ nor in γ̇.  A system that fails it is
 flagged, and so is one where it cannot be tested: too few frames, or frames
-of the strong material so correlated (lag-1 correlation at MAX_RHO) that a
-half of the window holds hardly one independent sample, which happens when
-the strong material has moved too little local strain; an error from such a
-half would make any drift look unresolved.
+of the strong material so correlated that a half of the window holds fewer
+than MIN_EFFECTIVE_FRAMES independent ones, n (1 − ρ)/(1 + ρ), which happens
+when the strong material has moved too little local strain; an error from
+such a half would make any drift look unresolved.  The effective count, not
+ρ, decides: it hardly depends on how densely the frames are written.
 """
 from __future__ import annotations
 
@@ -45,6 +46,7 @@ from . import verdicts
 
 STEADY, DRIFTING, NOT_SHOWN = "steady", "drifting", "not_shown"
 MIN_FRAMES_PER_HALF = 4     # fewer: no drift is measured (the half has no error)
+MIN_EFFECTIVE_FRAMES = 4.0  # fewer independent frames in a half: the drift is not tested
 MAX_RHO = 0.95              # a larger lag-1 correlation: the frames are too few to tell
 STEADY_CRITERION = (f"no drift of the strong material's mean Φ or mean γ̇/γ̇_glob "
                     f"between the averaging window's halves resolved at "
@@ -92,7 +94,8 @@ def half_drift(strain, series, start, end):
     z = verdicts.significance(m2 - m1, err)
     return {"first_half": m1, "second_half": m2, "drift": m2 - m1, "drift_err": err,
             "z": z, "verdict": verdicts.verdict(z, "rises", "falls")["text"],
-            "lag_one_correlation": rho, "correlation_at_cap": bool(rho >= MAX_RHO),
+            "lag_one_correlation": rho,
+            "effective_frames": min(first.size, second.size) * (1.0 - rho) / (1.0 + rho),
             "frames": [int(first.size), int(second.size)]}
 
 
@@ -141,11 +144,12 @@ def system_steadiness(history, profile_ratio, materials, strong, start, end):
         out["state"] = NOT_SHOWN
         out["verdict"] = (f"not shown: fewer than {MIN_FRAMES_PER_HALF} frames in a half "
                           f"of the window (output.snapshot_strain)")
-    elif any(d["correlation_at_cap"] for d in drifts):
+    elif min(d["effective_frames"] for d in drifts) < MIN_EFFECTIVE_FRAMES:
         out["state"] = NOT_SHOWN
-        out["verdict"] = (f"not shown: the strong material's frames stay correlated over a "
-                          f"half of the window (lag-1 correlation at {MAX_RHO:g}; local "
-                          f"strain {out[strong]['local_strain']['mean']:.2g})")
+        out["verdict"] = (f"not shown: {min(d['effective_frames'] for d in drifts):.1f} "
+                          f"independent frames of the strong material in a half of the "
+                          f"window (at least {MIN_EFFECTIVE_FRAMES:g} needed; local strain "
+                          f"{out[strong]['local_strain']['mean']:.2g})")
     else:
         worst = max(abs(d["z"]) if d["z"] is not None else math.inf for d in drifts)
         out["state"] = STEADY if worst < verdicts.RESOLVED_SIGMA else DRIFTING

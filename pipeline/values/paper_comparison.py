@@ -17,6 +17,7 @@ import tomllib
 from pathlib import Path
 
 from ..analysis.measured import combined_err, from_record, measured, pull
+from ..analysis.verdicts import verdict_of
 
 PAPER_NUMBERS = Path(__file__).with_name("paper_numbers.toml")
 # the keys of a paper_numbers.toml table that a comparison row copies
@@ -96,7 +97,10 @@ def compare_one(entry: dict, ours) -> dict:
     if "expect" in entry:
         want = -1.0 if entry["expect"] == "negative" else 1.0
         row.update(kind="sign", sign_agrees=bool(q.nominal_value * want > 0),
-                   z_from_zero=abs(q.nominal_value) / q.std_dev if q.std_dev > 0 else math.nan)
+                   z_from_zero=abs(q.nominal_value) / q.std_dev if q.std_dev > 0 else math.nan,
+                   # the paper's sign resolved only 2σ away from zero
+                   sign_verdict=verdict_of(q.nominal_value * want, q.std_dev,
+                                           "same sign as the paper", "opposite sign to the paper"))
         return row
     if "value" not in entry:
         row.update(kind="qualitative")

@@ -113,7 +113,7 @@ drift {} the drift of a material's mean between the halves of the averaging wind
     z n drift/drift_err [σ] (null: no error)
     verdict s 'rises', 'falls' or 'not resolved', with the significance
     lag_one_correlation n lag-1 correlation of successive frames used in the errors [–]
-    correlation_at_cap b the correlation hit its cap: a half holds hardly one independent frame
+    effective_frames n independent frames in the shorter half, n (1 − ρ)/(1 + ρ) [–]
     frames i[] frames in the first and second half
 material_steadiness {} local strain and drift of one material of a system
     local_strain {} local strain accumulated in the averaging window [–]
@@ -310,7 +310,7 @@ systems_mu_eff {} μ_eff of the systems
     n i systems
 steadiness_criterion s the steadiness criterion the systems are tested with
 unsteady_systems s[] systems whose steadiness is flagged
-profile_shapes s the fitted shapes of every system, in words
+profile_shapes s the fitted shapes of every system, in words, each with its significance
 phi_profile_A {} solid fraction profile of system A (profile_A.csv, pipeline/values/findings.py
   + phi_profile)
     lower @phi_material lower material
@@ -440,7 +440,8 @@ paper_comparison {} the paper's numbers beside ours
         ?delta m? ours − paper; err = ours' error ⊕ the paper's (stated, or its rounding) [–]
         ?z n |delta|/err [–] (null: no error on either side)
         ?consistent b z ≤ consistent_z (null: z is null)
-        ?sign_agrees b our sign is the one the paper states
+        ?sign_agrees b our sign is the one the paper states (at any significance)
+        ?sign_verdict @verdict the sign against the paper's, 'not resolved' below 2σ from zero
         ?z_from_zero n |ours|/err [–] (null: our error is unknown)
     consistent_z n largest |Δ|/σ that counts as consistent [–]
     n_tested i rows with a numeric difference and an error

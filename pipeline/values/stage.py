@@ -119,8 +119,9 @@ def run_statistics(tables: Tables) -> dict:
 
 
 def profile_shapes(systems: dict) -> str:
-    return ", ".join(f"{s}: {systems[s]['shape_lo']} below, {systems[s]['shape_up']} above"
-                     for s in SYSTEMS)
+    """The shapes in words, each with its significance ("not resolved" below 2σ)."""
+    return ", ".join(f"{s}: {systems[s]['shape_verdict_lo']['text']} below, "
+                     f"{systems[s]['shape_verdict_up']['text']} above" for s in SYSTEMS)
 
 
 def build_values(tables: Tables, skip_layers=DEFAULT_SKIP_LAYERS,

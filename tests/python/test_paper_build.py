@@ -121,7 +121,7 @@ def test_variables_come_from_plain_key_paths(synthetic_stage):
     generated = set(names) | {"ProfileName", "GitDescribe", "BuildDate", "RunCount", "RunWallHours",
                               "RunMaxOverlap", "RunMeanSweeps", "RunSimulatorVersions",
                               "RunOrderedCount", "RunOrderedQSix", "RunOrderedSystemsCount",
-                              "RunBondFactor",
+                              "RunBondFactor", "RunNearCutCount", "RunNearCutList",
                               "ValuesOrigin", "ValuesProfile"}
     wanted = {n for n in used if n.startswith(("MuEff", "MuCrit", "Cmp", "Model", "Cfg", "Run",
                                               "Phi", "Naive", "Strain", "Slope"))}

@@ -54,6 +54,10 @@ def test_a_steady_correlated_series_rarely_shows_a_resolved_drift():
                   for _ in range(400)])
     assert np.mean(np.abs(z) >= 2.0) < 0.11
     assert np.std(z) == pytest.approx(1.0, abs=0.3)
+    # and enough independent frames per half to test: 60 (1 − 0.8)/(1 + 0.8) ≈ 6.7
+    strain_half = strain[: strain.size // 2]
+    got = steadiness.half_drift(strain, ar1(rng, strain.size, 0.8, 0.004), 2.0, 8.0)
+    assert got["effective_frames"] == pytest.approx(strain_half.size * 0.2 / 1.8, rel=0.5)
 
 
 def test_too_few_frames_give_no_drift():
@@ -128,6 +132,6 @@ def test_a_strong_material_frozen_over_the_window_is_not_shown_steady():
     ratio = np.array([1.7] * 5 + [0.3] * 5)
     masks = {"lower": np.arange(10) < 5, "upper": np.arange(10) >= 5}
     got = steadiness.system_steadiness(history, ratio, masks, "upper", 2.0, 8.0)
-    assert got["upper"]["drift_phi"]["correlation_at_cap"]
+    assert got["upper"]["drift_phi"]["effective_frames"] < steadiness.MIN_EFFECTIVE_FRAMES
     assert got["state"] == steadiness.NOT_SHOWN and got["flagged"] is True
     assert got["verdict"].startswith("not shown")
