@@ -305,14 +305,15 @@ def write_layer_history(run, paths, summary, tables):
     none (and an older one removed) when the run wrote no frame there."""
     target = tables / f"layer_history_{run.inputs['system']}.csv"
     target.unlink(missing_ok=True)
-    if not run.config.get("output", {}).get("snapshot_strain"):
+    trajectory = paths.final / "trajectory.xyz"
+    if not (run.config.get("output", {}).get("snapshot_strain") and trajectory.is_file()):
         return
     try:
-        rows = layer_history.history(paths.final / "trajectory.xyz",
+        rows = layer_history.history(trajectory,
                                      int(run.config["output"]["layers"]),
                                      summary["shear_rate"], summary["transient"])
     except FrameError as error:
-        raise AnalysisError(f"{paths.final / 'trajectory.xyz'}: {error}") from None
+        raise AnalysisError(f"{trajectory}: {error}") from None
     write_csv(target, layer_history.COLUMNS, rows)
 
 
