@@ -35,7 +35,9 @@ def plot(ctx: Context, out_dir, system="A"):
     fig = new_figure(height_ratio=0.84)
     ax = fig.add_subplot(111)
     colors = {"lo": COLOR["poly"], "up": COLOR["mono"]}
-    vals = list(phi[np.isfinite(phi)])
+    # the y range holds every point with its (widened) error bar: none is cut
+    ok = np.isfinite(phi) & np.isfinite(err)
+    vals = list(phi[ok] - err[ok]) + list(phi[ok] + err[ok])
     for side, region, mu, where in (("lo", fit.lower, row["friction"], "lower"),
                                     ("up", ~fit.lower, row["friction_upper"], "upper")):
         c = colors[side]
