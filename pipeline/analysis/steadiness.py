@@ -48,7 +48,7 @@ STEADY, DRIFTING, NOT_SHOWN = "steady", "drifting", "not_shown"
 MIN_FRAMES_PER_HALF = 4     # fewer: no drift is measured (the half has no error)
 MIN_EFFECTIVE_FRAMES = 4.0  # fewer independent frames in a half: the drift is not tested
 MAX_RHO = 0.99              # a larger lag-1 correlation: the frames are too few to tell
-STEADY_CRITERION = (f"no drift of the strong material's mean Φ or mean γ̇/γ̇_glob "
+STEADY_CRITERION = (f"no drift of the strong material's mean Φ or mean shear-rate ratio "
                     f"between the averaging window's halves resolved at "
                     f"{verdicts.RESOLVED_SIGMA:g}σ")
 
