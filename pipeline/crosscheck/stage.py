@@ -266,7 +266,7 @@ def _pm_text(value, digits=4):
 
 
 def latex_text(result):
-    """The sentences of the write-up's cross-check subsection that carry
+    r"""The sentences of the write-up's cross-check subsection that carry
     numbers (crosscheck_text.tex): every number and every agree/differ here
     comes from crosscheck.json. \CrossCheckStiffnesses and
     \CrossCheckInertias are math content, to be used inside $...$."""

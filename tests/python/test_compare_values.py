@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pipeline import cli
+from pipeline.commands import main as cli, value_commands
 from pipeline.values import compare
 
 
@@ -75,7 +75,7 @@ def test_the_cli_writes_a_reference_and_judges_against_it(tmp_path, capsys):
 
 
 def test_the_committed_reference_is_one_the_tool_reads():
-    reference = compare.load(cli.REFERENCE_DIR / "quick.json")
+    reference = compare.load(value_commands.REFERENCE_DIR / "quick.json")
     assert reference["reference_of"] == "values.json" and reference["made_from"]
     result = compare.compare(reference, reference)
     assert len(result.pulls) > 300 and result.beyond(0.0) == []

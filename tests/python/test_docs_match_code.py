@@ -4,7 +4,7 @@ up in the documentation, or this fails (issue 31: docs that stay true)."""
 import pathlib
 import re
 
-from pipeline import cli
+from pipeline.commands import main as cli
 from pipeline.run import simconfig
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

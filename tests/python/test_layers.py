@@ -1,7 +1,7 @@
 """The subpackages of pipeline/ import one way: run <- executors,
 run <- analysis <- models <- values (issue 28), and the cross-check against
-LAMMPS (issue 29) on run, executors and analysis.  Only __init__, __main__
-and cli stay at the top."""
+LAMMPS (issue 29) on run, executors and analysis; the command line on all
+but the cross-check.  Only __init__ and __main__ stay at the top."""
 import ast
 import pathlib
 
@@ -9,7 +9,8 @@ PIPELINE = pathlib.Path(__file__).resolve().parents[2] / "pipeline"
 # subpackage -> the subpackages it may import from
 ALLOWED = {"run": set(), "executors": {"run"}, "analysis": {"run"},
            "models": {"run", "analysis"}, "values": {"run", "analysis", "models"},
-           "crosscheck": {"run", "executors", "analysis"}}
+           "crosscheck": {"run", "executors", "analysis"},
+           "commands": {"run", "executors", "analysis", "values"}}
 
 
 def imported_subpackages(path: pathlib.Path, own: str) -> set:
@@ -34,7 +35,7 @@ def imported_subpackages(path: pathlib.Path, own: str) -> set:
 
 def test_only_the_entry_points_are_flat():
     flat = sorted(p.name for p in PIPELINE.glob("*.py"))
-    assert flat == ["__init__.py", "__main__.py", "cli.py"]
+    assert flat == ["__init__.py", "__main__.py"]
 
 
 def test_subpackages_import_one_way():

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import run_module
-from pipeline import cli
+from pipeline.commands import common, main as cli
 from pipeline.models import nonlocal_model
 from pipeline.values import model_comparison
 from pipeline.values import stage as values_stage
@@ -211,7 +211,7 @@ def test_a_model_output_off_the_schema_fails_the_command(tmp_path, monkeypatch, 
         return out
     monkeypatch.setattr(nonlocal_model, "predict", without_notes)
     status = cli.main(["values", "--profile", "synthetic", "--results", str(root)])
-    assert status == cli.EXIT_FAILED
+    assert status == common.EXIT_FAILED
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1, lines
     assert "ValidationError" in lines[0] and "$.model" in lines[0] and "'notes'" in lines[0]
