@@ -1,10 +1,12 @@
-"""values.schema.json is what pipeline/values/schema.py builds; no null without a
-documented reason; a measured number is never null (absent values are named
-where they are made, and a model that returns a null stops the stage); the
-write-up refuses a values.json that breaks the schema (issue 28)."""
+"""values.schema.json is what pipeline/values/schema.py builds from
+values_schema.toml; no null without a documented reason; a measured number
+is never null (absent values are named where they are made, and a model that
+returns a null stops the stage); the write-up refuses a values.json that
+breaks the schema (issue 28)."""
 import copy
 import json
 import math
+import tomllib
 
 import jsonschema
 import pytest
@@ -70,22 +72,42 @@ def test_a_measured_number_is_never_null():
                                 cls=jsonschema.Draft202012Validator)
 
 
+def test_an_edit_of_the_field_list_is_seen(tmp_path, monkeypatch, capsys):
+    """The committed schema no longer matches once a description in
+    values_schema.toml changes, and the check says which file to rebuild."""
+    edited = tmp_path / "values_schema.toml"
+    original = schema.FIELDS_FILE.read_text()
+    assert '"n best estimate"' in original
+    edited.write_text(original.replace('"n best estimate"', '"n best guess"'))
+    monkeypatch.setattr(schema, "FIELDS_FILE", edited)
+    assert schema.build()["$defs"]["measured"]["properties"]["mean"]["description"] == "best guess"
+    assert schema.main(["--check"]) == 1
+    assert "values_schema.toml" in capsys.readouterr().err
+
+
 def test_required_is_every_key_not_marked_optional():
-    tree = schema.outline("""
-        box {} a box
-            a n first [–]
-            ?b s second
-            c m? third (null: never known)
+    box = tomllib.loads("""
+        [box]
+        _ = "{} a box"
+        a = "n first [–]"
+        "?b" = "s second"
+        c = "m? third (null: never known)"
+        d._ = "*n keyed by name :: one count [L]"
+        "<side lo>" = "lower"
+        [sides.side]
+        "k_{side}" = "n k of the {where} material [1/L]"
         """)
-    box, optional = tree["box"]
+    fields = schema.fields({"box": box["box"]}, {"side": box["sides"]["side"]})
+    box_schema, optional = fields["box"]
     assert not optional
-    assert box["required"] == ["a", "c"]
-    assert box["additionalProperties"] is False
-    assert box["properties"]["a"] == {"type": "number", "description": "first [–]"}
-    assert box["properties"]["c"]["anyOf"][1] == {"type": "null"}
-    assert box["properties"]["c"]["description"] == "third (null: never known)"
-    with pytest.raises(ValueError, match="indentation"):
-        schema.outline("a {} x\n        b n y\n    c n z\n")
+    assert box_schema["required"] == ["a", "c", "d", "k_lo"]
+    assert box_schema["additionalProperties"] is False
+    props = box_schema["properties"]
+    assert props["a"] == {"type": "number", "description": "first [–]"}
+    assert props["c"]["anyOf"][1] == {"type": "null"}
+    assert props["c"]["description"] == "third (null: never known)"
+    assert props["d"]["additionalProperties"]["description"] == f"one count [{schema.LEN}]"
+    assert props["k_lo"]["description"] == f"k of the lower material [1/{schema.LEN}]"
 
 
 def test_the_schema_checks_values(synthetic_stage):
