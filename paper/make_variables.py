@@ -40,7 +40,6 @@ from typing import Any
 from jsonschema import ValidationError
 
 from figures import FIGURES
-from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 from pipeline.values import schema as values_schema
 from pipeline.values.paper_comparison import PAPER_FIELDS, load_paper_numbers
 
@@ -225,17 +224,17 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         for model, word in (("linear_calib_A", "Linear"), ("fluidity_calib_A", "Fluidity")):
             score = at(cmp_, "score_calib_A", model).get(s) or {}
             out.add("SumPullTwo" + word + s, value_tex(score.get("sum_pull2"), 2))
-    config = at(values, "runs", "config_values")
+    config, span = at(values, "runs", "config_values"), at(values, "runs", "config_span")
     for key in CONFIG_MACROS:
         vals = config.get(key, [])
         if not vals:
             body = NA
         elif len(vals) == 1:
             body = value_tex(vals[0])
-        elif all(isinstance(v, str) for v in vals):
-            body = ", ".join(vals)
+        elif key in span:
+            body = math_or_text(fmt_value(span[key]["min"]) + r"\ldots " + fmt_value(span[key]["max"]))
         else:
-            body = math_or_text(fmt_value(min(vals)) + r"\ldots " + fmt_value(max(vals)))
+            body = ", ".join(latex_escape(str(v)) for v in vals)
         out.add(macro_name(key.split("."), prefix="Cfg"), body)
     for key, row in comparison_rows.items():
         base = macro_name((key,), prefix="Cmp")
@@ -416,11 +415,11 @@ def provenance(profile: str, values: dict) -> str:
         "RunMaxOverlap": value_tex(runs["max_overlap"], 2),
         "RunMeanSweeps": value_tex(runs["mean_sweeps"]),
         "RunSimulatorVersions": latex_escape(runs["simulator_version"]),
-        "RunOrderedCount": str(len(runs["ordered_runs"])),
-        "RunOrderedQSix": fmt_value(ORDERED_Q6),
-        "RunOrderedSystemsCount": str(sum(r.startswith("systems/") for r in runs["ordered_runs"])),
-        "RunBondFactor": fmt_value(NEIGHBOUR_FACTOR),
-        "RunNearCutCount": str(len(runs["near_cut_runs"])),
+        "RunOrderedCount": str(runs["n_ordered"]),
+        "RunOrderedQSix": fmt_value(runs["ordered_q6"]),
+        "RunOrderedSystemsCount": str(runs["n_ordered_systems"]),
+        "RunBondFactor": fmt_value(runs["bond_factor"]),
+        "RunNearCutCount": str(runs["n_near_cut"]),
         "RunNearCutList": (", ".join(rf"\texttt{{{latex_escape(r['run'])}}} ($Q_6={fmt_value(r['q6_max'], 2)}$)"
                                      for r in runs["near_cut_runs"]) or "none"),
         "ValuesOrigin": (r"values.json from the tables in \texttt{" + latex_escape(at(values, "tables"))

@@ -217,14 +217,29 @@ def run_statistics(tables: Tables) -> dict:
             for d, s, peak, last in zip(t["run_dir"], order_states(t), t.get("q6_max"),
                                         t.get("q6"))
             if s == ordering.NEAR_CUT]
+    ordered = runs_in(ordering.ORDERED)
     return {"count": int(wall.size), "wall_hours": float(np.sum(wall)) / 3600.0,
-            "ordered_runs": runs_in(ordering.ORDERED),
+            "ordered_runs": ordered,
             "near_cut_runs": near,
             "ordered_q6": ordering.ORDERED_Q6, "near_cut_q6": ordering.NEAR_CUT_Q6,
             "max_overlap": float(np.max(overlap)), "mean_sweeps": float(np.mean(sweeps)),
             "simulator_version": prov["simulator_version"],
             "missing_runs": prov["missing_runs"],
-            "config_values": prov["config_values"]}
+            "config_values": prov["config_values"],
+            "n_ordered": len(ordered),
+            "n_ordered_systems": sum(run.startswith("systems/") for run in ordered),
+            "n_near_cut": len(near),
+            "bond_factor": ordering.NEIGHBOUR_FACTOR,
+            "config_span": config_span(prov["config_values"])}
+
+
+def config_span(config_values: dict) -> dict:
+    """{key: {min, max}} of the config keys that take several numbers over the
+    runs (booleans and strings left out), from provenance.json's config_values."""
+    return {key: {"min": min(numbers), "max": max(numbers)}
+            for key, values in config_values.items()
+            if len(numbers := [v for v in values
+                               if isinstance(v, (int, float)) and not isinstance(v, bool)]) > 1}
 
 
 def _cell(table: Table, i: int, name: str) -> UFloat:

@@ -15,6 +15,7 @@ The LaTeX builds need latexmk and pdflatex (Debian texlive packages).
 """
 from __future__ import annotations
 
+import ast
 import copy
 import json
 import re
@@ -132,6 +133,32 @@ def test_variables_come_from_plain_key_paths(synthetic_stage):
     own = set(re.findall(r"\\(?:newcommand|DeclareRobustCommand)\{?\\([A-Za-z]+)",
                          (PAPER / "reproduction.tex").read_text()))
     assert wanted <= generated | own | {"Phi"}, wanted - generated   # \Phi: LaTeX's Greek
+
+
+def test_the_run_counts_and_constants_are_typeset_from_values(synthetic_stage):
+    """The write-up counts nothing and imports no constant: changing the
+    numbers in values.json changes the macros, and paper/ imports of pipeline/
+    only the schema check and the paper's numbers."""
+    _, values, _ = synthetic_stage
+    edited = copy.deepcopy(values)
+    edited["runs"].update(n_ordered=7, n_ordered_systems=3, n_near_cut=2, bond_factor=1.5,
+                          ordered_q6=0.35)
+    edited["runs"]["config_values"]["output.layers"] = [30, 40, 50]
+    edited["runs"]["config_span"]["output.layers"] = {"min": 20, "max": 60}
+    prov = mv.provenance("synthetic", edited)
+    for name, body in (("RunOrderedCount", "7"), ("RunOrderedSystemsCount", "3"),
+                       ("RunNearCutCount", "2"), ("RunBondFactor", "1.5"),
+                       ("RunOrderedQSix", "0.35")):
+        assert rf"\newcommand{{\{name}}}{{{body}}}" in prov
+    text = mv.variables_tex(edited, {})
+    assert r"\newcommand{\CfgOutputLayers}{\ensuremath{20\ldots 60}}" in text
+    imported = set()
+    for module in PAPER.glob("*.py"):
+        for node in ast.walk(ast.parse(module.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("pipeline"):
+                imported |= {f"{node.module}.{a.name}" for a in node.names}
+    assert imported == {"pipeline.values.schema", "pipeline.values.paper_comparison.PAPER_FIELDS",
+                        "pipeline.values.paper_comparison.load_paper_numbers"}
 
 
 def test_a_missing_key_is_an_error_not_na(synthetic_stage):
