@@ -40,6 +40,8 @@ import numpy as np
 from scipy.linalg import solve_triangular
 from scipy.optimize import OptimizeWarning, least_squares
 
+from .measured import measured
+
 SHAPES = ("cos", "cosh")
 MAX_LAG = 2                # neighbour correlations estimated: lags 1 and 2
 MIN_LAG_PAIRS = 4          # fewest residual pairs for a correlation estimate
@@ -265,6 +267,16 @@ class SystemFit:
     @property
     def y_int(self):
         return self.interface * self.Ly
+
+    def measured(self) -> dict:
+        """A and k of both materials and A_lo/A_up, as measured numbers (the
+        fits' errors; the ratio's propagated)."""
+        out = {}
+        for side, reg in (("lo", self.lo), ("up", self.up)):
+            out[f"A_{side}"] = measured(reg.A, reg.A_err)
+            out[f"k_{side}"] = measured(reg.k, reg.k_err)
+        out["A_lo_over_A_up"] = out["A_lo"] / out["A_up"]
+        return out
 
 
 def fit_system(y, g, g_err, Ly, interface, skip_layers=1, y_frac=None, iterations=4):

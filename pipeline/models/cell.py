@@ -1,11 +1,9 @@
 """What both models of the two-material cell share: the grain diameter and
 the Monte-Carlo seed, the cell's geometry (interface inside (0, Ly)), layer
-widths and interval overlaps on [0, Ly], a number or a measured input
-with its error,
-the critical.json material of a friction, the Monte-Carlo statistic {mean:
-nominal, err: half the central 68 % width} of their predictions, and the
-scan-then-refine minimisation of their joint calibrations.  Used by
-``nonlocal_model`` and ``fluidity_model``.
+widths and interval overlaps on [0, Ly], a measured input as (mean, err),
+the Monte-Carlo statistic {mean: nominal, err: half the central 68 % width}
+of their predictions, and the scan-then-refine minimisation of their joint
+calibrations.  Used by ``nonlocal_model`` and ``fluidity_model``.
 """
 from __future__ import annotations
 
@@ -14,7 +12,7 @@ import math
 import numpy as np
 from scipy import optimize
 
-from ..analysis.measured import AbsentError, absent, finite, mean_and_err, record
+from ..analysis.measured import AbsentError, absent, finite, record
 
 DIAMETER = 2.0              # monodisperse grains of radius 1: lengths over d use d = 2
 DEFAULT_SEED = 20110606     # fixed: the models' Monte Carlo is reproducible bit for bit
@@ -72,30 +70,18 @@ def mc_stat(nominal, samples, why=None, min_valid=10):
     return record(nominal, float(0.5 * (p84 - p16)))
 
 
-def number(spec, key, where):
-    """spec[key] as a finite float; KeyError if absent, ValueError otherwise."""
-    value = spec[key]
-    if not finite(value):
-        raise ValueError(f"{where}: {key} must be a finite number, got {value!r}")
-    return float(value)
+def pair(value) -> tuple[float, float]:
+    """(mean, err) of a measured number (an ``uncertainties`` number)."""
+    return value.nominal_value, value.std_dev
 
 
-def measured_pair(rec, what):
-    """(mean, err) of a measured record {"mean", "err"}; ValueError unless both
-    are finite and err > 0."""
-    mean, err = mean_and_err(rec)
+def measured_pair(value, what) -> tuple[float, float]:
+    """(mean, err) of a measured number; ValueError unless both are finite
+    and err > 0 (the Monte Carlo draws from it)."""
+    mean, err = pair(value)
     if not (math.isfinite(mean) and math.isfinite(err) and err > 0):
-        raise ValueError(f"{what} needs a finite mean and a positive error, got {rec!r}")
+        raise ValueError(f"{what} needs a finite mean and a positive error, got {value!r}")
     return mean, err
-
-
-def find_material(materials, friction):
-    """The critical.json entry whose "friction" equals `friction` (numerically);
-    ValueError if there is none."""
-    for entry in materials.values():
-        if abs(float(entry["friction"]) - friction) <= 1e-9 * max(1.0, abs(friction)):
-            return entry
-    raise ValueError(f"no critical.json material with friction {friction!r}")
 
 
 def minimise_on_grid(cost, grid, xatol):

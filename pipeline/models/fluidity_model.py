@@ -46,7 +46,7 @@ import numpy as np
 from scipy import optimize
 
 from ..analysis.extrapolate import fit_line
-from ..analysis.measured import absent, chi2, jsonable, mean_and_err
+from ..analysis.measured import absent, chi2, jsonable
 from ..analysis.profile_fits import FitError, fit_system
 from ..run.profile import PROFILE_DIR
 from . import cell, finite_volume, nonlocal_model
@@ -433,7 +433,7 @@ def calibrate_A_global(systems, rheo, closure="unified"):
 
 
 # ---------------------------------------------------------------------------
-# predict(): tables -> JSON-ready dict
+# predict(): the systems' records and fits -> JSON-ready dict
 # ---------------------------------------------------------------------------
 
 def read_paper_inertia(path=PAPER_PROFILE):
@@ -442,21 +442,23 @@ def read_paper_inertia(path=PAPER_PROFILE):
         return float(tomllib.load(fh)["sets"]["systems"]["inertia"])
 
 
-def _series_points(runs, friction):
-    """(I, mu, err) of the critical series of one friction from critical_runs rows."""
-    return [(float(r["inertia"]), float(r["mu_eff"]), float(r["mu_eff_err"])) for r in runs
-            if abs(float(r["friction"]) - friction) <= 1e-9 * max(1.0, friction)]
+def _series_points(series, friction):
+    """(I, mu, err) of the critical series of one friction (``SeriesRun`` records)."""
+    return [(r.inertia, r.mu_eff, r.mu_eff_err) for r in series
+            if abs(r.friction - friction) <= 1e-9 * max(1.0, friction)]
 
 
-def _material_inputs(critical, runs, frictions):
-    """Per friction: mu_crit (mean, err), slope_mu, the measured points, the fit's points."""
-    out = {}
-    for f in frictions:
-        entry = cell.find_material(critical["materials"], f)
-        out[f] = {"mu_crit": cell.measured_pair(entry["mu_crit"], f"mu_crit of friction {f:g}"),
-                  "slope": mean_and_err(entry["slope_mu"])[0], "points": _series_points(runs, f),
-                  "fit_inertia": [float(v) for v in entry["fit_inertia"]]}
-    return out
+def _material_inputs(systems, series):
+    """Per friction of the systems' materials, in increasing friction: mu_crit
+    (mean, err), slope_mu, the measured points, the fit's points."""
+    materials = {}
+    for system in systems.values():
+        materials.setdefault(system.friction_lower, system.lower)
+        materials.setdefault(system.friction_upper, system.upper)
+    return {f: {"mu_crit": cell.measured_pair(m.mu_crit, f"mu_crit of friction {f:g}"),
+                "slope": m.slope_mu.nominal_value, "points": _series_points(series, f),
+                "fit_inertia": m.fit_inertia}
+            for f, m in sorted(materials.items())}
 
 
 def _draw_rheologies(mats, rng, n):
@@ -490,27 +492,28 @@ def _draw_rheologies(mats, rng, n):
     return draws
 
 
-def _system_inputs(name, spec):
-    """One system's inputs as the values stage builds them (fluidity_inputs);
-    anything missing or malformed raises."""
-    f_lo, f_up, frac, Ly, I = (cell.number(spec, key, f"system {name}") for key in
-                               ("friction_lower", "friction_upper", "interface", "Ly", "inertia"))
+def _system_inputs(system, fit, rate_err):
+    """One system's inputs: its record (pipeline/analysis/records.py ``System``),
+    its profile fit (``SystemFit``: the fitted k and amplitude ratio, the
+    layers left out) and the errors of its γ̇(y) layers (``rate_err``, after
+    the layer error model).  A non-positive I_glob, errors for other layers
+    or a μ_eff without a positive error raise."""
+    name, frac, Ly, I = system.name, system.interface, system.Ly, system.inertia
     cell.check_geometry(frac * Ly, Ly)
     if not I > 0:
         raise ValueError(f"system {name}: I_glob must be positive, got {I!r}")
-    prof = spec["profile"]
-    y, r, e, y_frac = (np.asarray(prof[k], dtype=float)
-                       for k in ("y", "shear_rate_ratio", "shear_rate_ratio_err", "y_frac"))
-    if not (y.size == r.size == e.size == y_frac.size > 0):
-        raise ValueError(f"system {name}: the profile's y, shear_rate_ratio, shear_rate_ratio_err "
-                         "and y_frac must be non-empty and of one length")
-    mu_eff = cell.measured_pair(spec["mu_eff"], f"mu_eff of system {name}")
-    fit = spec.get("fit", {})
-    measured = {k: mean_and_err(fit.get(k)) for k in ("k_lo", "k_up", "A_lo_over_A_up")}
+    prof = system.profile
+    e = np.asarray(rate_err, dtype=float)
+    if e.shape != prof.y.shape or e.size == 0:
+        raise ValueError(f"system {name}: {e.size} layer errors for {prof.y.size} layers")
+    mu_eff = cell.measured_pair(system.mu_eff, f"mu_eff of system {name}")
+    fitted = fit.measured()
+    measured = {k: cell.pair(fitted[k]) for k in ("k_lo", "k_up", "A_lo_over_A_up")}
     measured["mu_eff"] = mu_eff
-    return {"name": name, "f_lo": f_lo, "f_up": f_up, "interface": frac, "Ly": Ly, "y_int": frac * Ly,
-            "inertia": I, "mu_eff": mu_eff, "y": y, "r": r, "r_err": e, "y_frac": y_frac,
-            "measured": measured, "skip_layers": int(spec["skip_layers"])}
+    return {"name": name, "f_lo": system.friction_lower, "f_up": system.friction_upper,
+            "interface": frac, "Ly": Ly, "y_int": frac * Ly, "inertia": I, "mu_eff": mu_eff,
+            "y": prof.y, "r": prof.shear_rate_ratio, "r_err": e, "y_frac": prof.y_frac,
+            "measured": measured, "skip_layers": fit.skip_layers}
 
 
 SHAPE_KEYS = ("k_lo", "k_up", "A_lo_over_A_up")
@@ -735,26 +738,26 @@ def _system_entry(s, rheo, rheo_samples, calibrations):
     return entry
 
 
-def predict(critical, systems, critical_runs, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
+def predict(systems, fits, rate_errors, series, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
             seed=DEFAULT_SEED, paper_inertia=None):
     """Fluidity-model predictions for the two-material systems, with Monte-Carlo errors.
 
-    ``critical``: critical.json; ``critical_runs``: rows (dicts with friction,
-    inertia, mu_eff, mu_eff_err) of the critical series; ``systems``: as for
-    ``nonlocal_model.predict`` plus "inertia" (I_glob), the layer errors
-    "profile"/"shear_rate_ratio_err", "y_frac" and "skip_layers", as the
-    values stage builds them (a missing or malformed input raises).
+    ``systems``: {name: ``System``} records (pipeline/analysis/records.py),
+    with their materials' μ_crit, slope_mu and fitted I; ``fits``: {name:
+    ``SystemFit``}; ``rate_errors``: {name: errors of the γ̇(y) layers after the
+    layer error model}; ``series``: the ``SeriesRun`` records of the critical
+    series (the measured μ(I)).
     ``paper_inertia``: the paper's I_glob for ``inertia_dependence`` (default:
     read from the paper profile).  A is calibrated on ``calibrate_on`` alone
     and on all systems jointly.  Data conditions give null entries and a
     note: a measured mu_eff out of the model's reach, a material whose
     critical series gives no increasing mu(I).  The result is plain JSON.
     """
-    parsed = {name: _system_inputs(name, systems[name]) for name in sorted(systems)}
+    parsed = {name: _system_inputs(systems[name], fits[name], rate_errors[name])
+              for name in sorted(systems)}
     if calibrate_on not in parsed:
         raise KeyError(f"calibration system {calibrate_on!r} not among the systems {sorted(parsed)}")
-    frictions = sorted({p[k] for p in parsed.values() for k in ("f_lo", "f_up")})
-    mats = _material_inputs(critical, critical_runs, frictions)
+    mats = _material_inputs(systems, series)
     rheo, rheo_notes, notes = {}, {}, []
     for f, m in mats.items():
         try:

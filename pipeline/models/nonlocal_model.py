@@ -22,7 +22,7 @@ Contents
 * ``lever_rule``              parameter-free ``tau`` from a measured layer profile
 * ``calibrate_ell``           ``ell`` from one measured ``mu_eff``
 * ``calibrate_ell_global``    one ``ell`` for several systems (least squares)
-* ``predict``                 the values stage's API: critical.json + systems -> dict
+* ``predict``                 the values stage's API: the systems' records and fits -> dict
 
 Lengths are in the simulation's unit (grain radius); ``DIAMETER = 2.0`` is the
 monodisperse diameter used to quote ``ell/d``.
@@ -35,10 +35,10 @@ import numpy as np
 from scipy import linalg, optimize
 from scipy.sparse import linalg as sparse_linalg
 
-from ..analysis.measured import absent, finite, jsonable, mean_and_err, measured, record
+from ..analysis.measured import absent, finite, jsonable, measured, record
 from . import finite_volume
-from .cell import (DEFAULT_SEED, DIAMETER, check_geometry, find_material, layer_width,
-                   lower_length, mc_stat, measured_pair, minimise_on_grid, number, overlap)
+from .cell import (DEFAULT_SEED, DIAMETER, check_geometry, layer_width, lower_length, mc_stat,
+                   measured_pair, minimise_on_grid, overlap, pair)
 
 DEFAULT_SAMPLES = 400       # Monte-Carlo samples for error propagation
 PROFILE_POINTS = 241        # points of the predicted profile on [0, Ly]
@@ -409,7 +409,7 @@ def calibrate_ell_global(mu_eff, err, mu_lo, mu_up, y_int, Ly):
 
 
 # ---------------------------------------------------------------------------
-# predict(): critical.json + systems -> JSON-ready dict
+# predict(): the systems' records and fits -> JSON-ready dict
 # ---------------------------------------------------------------------------
 
 def _ratio_stat(a, b, what):
@@ -419,25 +419,23 @@ def _ratio_stat(a, b, what):
     return record(measured(*a) / measured(*b), err_why=f"{what}: an input has no error")
 
 
-def _system_inputs(name, spec, materials):
-    """One system's inputs as the values stage builds them (model_inputs);
-    anything missing or malformed raises."""
-    f_lo, f_up, frac, Ly = (number(spec, key, f"system {name}")
-                            for key in ("friction_lower", "friction_upper", "interface", "Ly"))
-    check_geometry(frac * Ly, Ly)
-    prof = spec.get("profile", {})
-    y = np.asarray(prof.get("y", []), dtype=float)
-    r = np.asarray(prof.get("shear_rate_ratio", []), dtype=float)
-    if y.size != r.size:
-        raise ValueError(f"system {name}: profile y and shear_rate_ratio differ in length")
-    mu = {f: measured_pair(find_material(materials, f)["mu_crit"], f"mu_crit of friction {f:g}")
-          for f in (f_lo, f_up)}
-    fit = spec.get("fit", {})
-    return {"name": name, "f_lo": f_lo, "f_up": f_up, "mu_lo": mu[f_lo], "mu_up": mu[f_up],
-            "Ly": Ly, "y_int": frac * Ly,
-            "mu_eff": measured_pair(spec["mu_eff"], f"mu_eff of system {name}"),
-            "k_lo": mean_and_err(fit.get("k_lo")), "k_up": mean_and_err(fit.get("k_up")),
-            "ratio": mean_and_err(fit.get("A_lo_over_A_up")), "y": y, "r": r}
+def _system_inputs(system, fit=None):
+    """One system's inputs: its record (pipeline/analysis/records.py ``System``:
+    geometry, measured μ_eff and profile, its materials' μ_crit) and its
+    profile fit (``SystemFit``: the fitted k and amplitude ratio; without
+    one, none is compared)."""
+    f_lo, f_up, Ly = system.friction_lower, system.friction_upper, system.Ly
+    check_geometry(system.interface * Ly, Ly)
+    fitted = fit.measured() if fit is not None else dict.fromkeys(
+        ("k_lo", "k_up", "A_lo_over_A_up"), measured(math.nan))
+    return {"name": system.name, "f_lo": f_lo, "f_up": f_up,
+            "mu_lo": measured_pair(system.lower.mu_crit, f"mu_crit of friction {f_lo:g}"),
+            "mu_up": measured_pair(system.upper.mu_crit, f"mu_crit of friction {f_up:g}"),
+            "Ly": Ly, "y_int": system.interface * Ly,
+            "mu_eff": measured_pair(system.mu_eff, f"mu_eff of system {system.name}"),
+            "k_lo": pair(fitted["k_lo"]), "k_up": pair(fitted["k_up"]),
+            "ratio": pair(fitted["A_lo_over_A_up"]),
+            "y": system.profile.y, "r": system.profile.shear_rate_ratio}
 
 
 def _sample_inputs(parsed, rng, n):
@@ -622,14 +620,14 @@ def _parameter_free(s, smp):
     return pf
 
 
-def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed=DEFAULT_SEED):
+def predict(systems, fits=None, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed=DEFAULT_SEED):
     """Model predictions for the two-material systems, with Monte-Carlo errors.
 
-    ``critical``: the pipeline's critical.json (``materials`` keyed by friction).
-    ``systems``: {"A": {"friction_lower", "friction_upper", "interface" (fraction
-    of Ly), "Ly", "mu_eff": {"mean","err"}, "profile": {"y", "shear_rate_ratio"},
-    "fit": {"k_lo","k_up","A_lo_over_A_up"}}, ...}, as the values stage builds
-    them; a missing or malformed input raises.
+    ``systems``: {name: ``System``} records (pipeline/analysis/records.py),
+    each with its materials' μ_crit; ``fits``: {name: ``SystemFit``} of their
+    measured profiles (None: no fitted k or amplitude ratio to compare
+    with).  A μ_crit or μ_eff without a positive error, or an interface
+    outside the cell, raises.
 
     Two calibrations of the one free length ell: on the system ``calibrate_on``
     alone (exact inversion) and on all systems (least squares weighted by the
@@ -641,7 +639,7 @@ def predict(critical, systems, calibrate_on="A", n_samples=DEFAULT_SAMPLES, seed
     """
     rng = np.random.default_rng(seed)
     n = int(n_samples)
-    parsed = {name: _system_inputs(name, systems[name], critical["materials"]) for name in sorted(systems)}
+    parsed = {name: _system_inputs(systems[name], (fits or {}).get(name)) for name in sorted(systems)}
     if calibrate_on not in parsed:
         raise KeyError(f"calibration system {calibrate_on!r} not among the systems {sorted(parsed)}")
     samples = _sample_inputs(parsed, rng, n)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..analysis.measured import finite
-from .records import InertiaRuns, Material, Records, Snapshot
+from ..analysis.records import InertiaRuns, Material, Records, Snapshot
 
 # a small-I slope with a relative error below this sets the guide's prefactor
 GUIDE_SLOPE_REL_ERR = 0.3

@@ -1,4 +1,4 @@
-"""The derived findings of the write-up, from the records (records.py) and the fits.
+"""The derived findings of the write-up, from the records (analysis/records.py) and the fits.
 
 Every function returns a plain dict of numbers, measured numbers
 (``uncertainties``; records in values.json) and flags.  The field meanings
@@ -12,7 +12,7 @@ from ..analysis import layer_errors
 from ..analysis.measured import finite, mean_of, measured
 from ..analysis.profile_fits import SystemFit
 from ..analysis.verdicts import significance, verdict, verdict_of
-from .records import Records, SWEEP_OBSERVABLES, System
+from ..analysis.records import Records, SWEEP_OBSERVABLES, System
 
 # frictions at which μ_eff − μ_crit of the friction sweep is measured
 EXCESS_FRICTIONS = (0.1, 0.2, 0.5)
@@ -53,10 +53,10 @@ def system_entry(system: System, fit: SystemFit) -> dict:
         "layers_used": [bool(u) for u in fit.used],
         "neighbour_correlation": [float(r) for r in fit.rho],
     }
+    fitted = fit.measured()
     for side, reg in (("lo", fit.lo), ("up", fit.up)):
-        A = measured(reg.A, reg.A_err)
-        out[f"A_{side}"] = A
-        out[f"k_{side}"] = measured(reg.k, reg.k_err)
+        out[f"A_{side}"] = fitted[f"A_{side}"]
+        out[f"k_{side}"] = fitted[f"k_{side}"]
         out[f"C_{side}"] = measured(reg.kappa, reg.kappa_err)
         out[f"shape_{side}"] = reg.shape
         out[f"curvature_significance_{side}"] = reg.significance
@@ -69,7 +69,7 @@ def system_entry(system: System, fit: SystemFit) -> dict:
         out[f"chi2red_{side}"] = reg.chi2red
         out[f"n_fit_{side}"] = reg.n_points
         out[f"at_bound_{side}"] = reg.at_bound
-    out["A_lo_over_A_up"] = out["A_lo"] / out["A_up"]
+    out["A_lo_over_A_up"] = fitted["A_lo_over_A_up"]
     # both materials shear: the smaller amplitude (the middle of the strong
     # material for a cosh) above zero
     weaker = min((out["A_lo"], out["A_up"]), key=lambda a: a.nominal_value)

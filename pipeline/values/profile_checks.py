@@ -12,13 +12,13 @@ uses on either side of the interface):
   neighbour correlation per quantity over every system
   (pipeline/analysis/layer_errors.py).
 
-Both take the systems' records (records.py) and their fits.
+Both take the systems' records (analysis/records.py) and their fits.
 """
 from __future__ import annotations
 
 from ..analysis import layer_errors, steadiness
 from ..analysis.profile_fits import SystemFit, linearised_design
-from .records import System
+from ..analysis.records import System
 
 SIDES = {"lower": "lo", "upper": "up"}
 

@@ -19,16 +19,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-
 from ..analysis import steadiness
+from ..analysis.measured import jsonable
+from ..analysis.profile_fits import fit_system
+from ..analysis.records import RUN_TABLES, Records, read_records  # noqa: F401  (RUN_TABLES: the tests)
+from ..analysis.tables import load_tables
 from ..models import fluidity_model, nonlocal_model
 from . import findings, model_comparison, paper_comparison, profile_checks
 from . import schema as values_schema
-from ..analysis.measured import jsonable
-from ..analysis.profile_fits import fit_system
-from ..analysis.tables import load_tables
 from .figure_numbers import figure_numbers
-from .records import RUN_TABLES, Records, read_records  # noqa: F401  (RUN_TABLES: the tests)
 
 SCHEMA_FILE = values_schema.SCHEMA_FILE
 DEFAULT_SKIP_LAYERS = 1
@@ -39,32 +38,6 @@ def fit_profiles(records: Records, skip_layers: int) -> dict:
     return {s: fit_system(v.profile.y, v.profile.shear_rate_ratio, v.profile.shear_rate_ratio_err,
                           v.Ly, v.interface, skip_layers=skip_layers, y_frac=v.profile.y_frac)
             for s, v in records.systems.items()}
-
-
-def model_inputs(records: Records, systems: dict) -> dict:
-    """Input of nonlocal_model.predict: geometry, μ_eff, profile and fit."""
-    out = {}
-    for s, system in records.systems.items():
-        v = systems[s]
-        out[s] = {key: v[key] for key in ("friction_lower", "friction_upper", "interface",
-                                          "Ly", "inertia", "mu_eff")}
-        out[s]["profile"] = {"y": system.profile.y.tolist(),
-                             "shear_rate_ratio": system.profile.shear_rate_ratio.tolist()}
-        out[s]["fit"] = {k: v[k] for k in ("k_lo", "k_up", "A_lo", "A_up", "A_lo_over_A_up")}
-    return jsonable(out)
-
-
-def fluidity_inputs(records: Records, systems: dict, skip_layers: int,
-                    layer_errors: dict) -> dict:
-    """Input of fluidity_model.predict: the linear model's input plus the layer
-    errors (after the layer error model: ``layer_errors``, {system: errors})
-    and positions and the layers the fits leave out (same as the data's fits)."""
-    out = model_inputs(records, systems)
-    for s, system in records.systems.items():
-        out[s]["profile"]["shear_rate_ratio_err"] = layer_errors[s].tolist()
-        out[s]["profile"]["y_frac"] = system.profile.y_frac.tolist()
-        out[s]["skip_layers"] = int(skip_layers)
-    return jsonable(out)
 
 
 def measured_profiles(records: Records, layer_errors: dict) -> dict:
@@ -121,9 +94,9 @@ def build_values(records: Records, skip_layers=DEFAULT_SKIP_LAYERS,
         "naive": findings.naive_picture(records.systems["A"]),
         "figure_numbers": figure_numbers(records),
     }
-    values["model"] = nonlocal_model.predict(records.critical, model_inputs(records, systems))
-    values["fluidity_model"] = fluidity_model.predict(
-        records.critical, fluidity_inputs(records, systems, skip_layers, rate_errors), records.critical_series)
+    values["model"] = nonlocal_model.predict(records.systems, fits)
+    values["fluidity_model"] = fluidity_model.predict(records.systems, fits, rate_errors,
+                                                      records.critical_series)
     values = jsonable(values)
     values["model_comparison"] = model_comparison.comparison(values, measured_profiles(records, rate_errors))
     values = jsonable(values)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pipeline.values.figure_numbers import guide, snapshot_v_shear
-from pipeline.values.records import InertiaRuns, Material, RunColumns, Snapshot
+from pipeline.analysis.records import InertiaRuns, Material, RunColumns, Snapshot
 
 
 def sweep(slope, slope_err, phi_crit=0.6):

@@ -101,13 +101,13 @@ def test_too_few_disordered_runs_is_an_error():
 
 
 def test_the_measured_mu_of_i_left_to_the_fluidity_model_has_no_ordered_run():
-    from pipeline.values import records as values
+    from pipeline.analysis import records as values
     from pipeline.analysis.tables import Table
     table = Table({"friction": np.array([0.1, 0.1, 0.1]), "inertia": np.array([1e-3, 2e-3, 4e-3]),
                    "mu_eff": np.array([0.26, 0.21, 0.27]), "mu_eff_err": np.full(3, 1e-3),
                    "q6": np.array([0.05, 0.41, np.nan])})
     rows = values.critical_series(table)
-    assert [r["inertia"] for r in rows] == [1e-3, 4e-3]   # no q6 (nan): kept
+    assert [r.inertia for r in rows] == [1e-3, 4e-3]   # no q6 (nan): kept
 
 
 # ---------------------------------------------------------------------------
@@ -202,7 +202,7 @@ def test_a_critical_series_with_a_slope_of_the_wrong_sign_is_flagged():
 
 
 def test_the_values_stage_leaves_near_cut_runs_out_of_mu_of_i_and_reports_them():
-    from pipeline.values import records as values
+    from pipeline.analysis import records as values
     from pipeline.analysis.tables import Table
     table = Table({"friction": np.array([0.2, 0.2, 0.2]), "inertia": np.array([1e-3, 2e-3, 4e-3]),
                    "mu_eff": np.array([0.30, 0.31, 0.29]), "mu_eff_err": np.full(3, 1e-3),
@@ -210,5 +210,5 @@ def test_the_values_stage_leaves_near_cut_runs_out_of_mu_of_i_and_reports_them()
                    "order_state": np.array(["disordered", "disordered", "near_cut"]),
                    "run_dir": np.array(["critical/a", "critical/b", "critical/c"])})
     rows = values.critical_series(table)
-    assert [r["inertia"] for r in rows] == [1e-3, 2e-3]
+    assert [r.inertia for r in rows] == [1e-3, 2e-3]
     assert values.order_states(table) == ["disordered", "disordered", "near_cut"]

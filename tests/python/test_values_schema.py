@@ -18,7 +18,7 @@ from pipeline.analysis.tables import load_tables
 from pipeline.models import cell
 from pipeline.values import schema
 from pipeline.values import stage as values_stage
-from pipeline.values.records import read_records
+from pipeline.analysis.records import read_records
 
 
 def null_nodes(node, path="$"):

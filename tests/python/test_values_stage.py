@@ -15,7 +15,7 @@ from pipeline.values import model_comparison
 from pipeline.values import stage as values_stage
 from pipeline.analysis import tables as tables_module
 from pipeline.analysis.tables import load_tables
-from pipeline.values.records import read_records
+from pipeline.analysis.records import read_records
 from synthetic_tables import (FRICTION_SWEEP, FRICTION_SWEEP_INERTIA, SYSTEMS_TRUTH,
                               mu_crit_of, phi_crit_of, true_state, write_synthetic_results)
 
@@ -103,7 +103,7 @@ def test_steadiness_and_layer_errors_of_the_systems(synthetic_stage):
                 assert model["chi2red_after"] <= model["chi2red_block"] + 1e-12
 
 
-def test_the_models_see_the_widened_layer_errors(synthetic_stage):
+def test_the_models_see_the_widened_layer_errors(synthetic_stage, monkeypatch):
     # the models are compared with gamma_dot(y) under the errors the layer
     # error model gives: block errors times each material's factor
     _, values, _ = synthetic_stage
@@ -121,10 +121,17 @@ def test_the_models_see_the_widened_layer_errors(synthetic_stage):
     assert any(not np.allclose(widened[s], records.systems[s].profile.shear_rate_ratio_err)
                for s in records.systems), "no material widened: the test would see nothing"
     profiles = values_stage.measured_profiles(records, widened)
-    inputs = values_stage.fluidity_inputs(records, values["systems"], 1, widened)
+    given = {}
+
+    def fluidity_replayed(systems, fits, rate_errors, series):
+        given.update({s: np.asarray(e).tolist() for s, e in rate_errors.items()})
+        return values["fluidity_model"]
+    monkeypatch.setattr(values_stage.fluidity_model, "predict", fluidity_replayed)
+    monkeypatch.setattr(values_stage.nonlocal_model, "predict", lambda *a: values["model"])
+    values_stage.build_values(records)
     for s in records.systems:
         assert profiles[s]["err"] == widened[s].tolist()
-        assert inputs[s]["profile"]["shear_rate_ratio_err"] == widened[s].tolist()
+        assert given[s] == widened[s].tolist()
         # and the stage's own comparison used them
         block = values["model"]["systems"][s]["prediction_calib_A"]
         predicted = block["profile_layers"]["shear_rate_ratio"]
@@ -236,6 +243,19 @@ def test_a_layer_without_error_fails_the_command(tmp_path, value):
     assert result.returncode == 1
     assert "FitError" in result.stderr and "positive standard error" in result.stderr
     assert not (root / "synthetic" / "values.json").exists()
+
+
+def test_a_system_of_a_material_without_critical_values_is_exit_2(tmp_path):
+    """The records give every system both of its materials, or the tables
+    are wrong: the models never look a material up themselves."""
+    root = write_synthetic_results(tmp_path)
+    path = root / "synthetic" / "tables" / "critical.json"
+    critical = json.loads(path.read_text())
+    del critical["materials"]["0.5"]                     # the upper material of C
+    path.write_text(json.dumps(critical))
+    result = run_module("pipeline", "values", "--profile", "synthetic", "--results", root)
+    assert result.returncode == 2
+    assert "critical.json has no material with friction 0.5" in result.stderr
 
 
 def test_missing_error_column_is_exit_2(tmp_path):

@@ -1,26 +1,28 @@
-"""The tables, read once into the typed records the values stage works on.
+"""The tables, read once into the typed records the models and the values
+stage work on.
 
 ``read_records(tables)`` is the one place the values stage reads
 ``pipeline.analysis.tables``: the materials with their I → 0 values
 (``Material``, from critical.json), the inertia and friction sweeps
 (``InertiaRuns``, ``SweepRun``), the two-material systems with their
 profiles, errors and materials (``System``, ``Profile``), the measured μ(I)
-of the critical series, the snapshot run of figure 1 (``Snapshot``) and the
-runs' statistics.  The fits, findings,
-models and comparisons take these records and never reach back into the
-tables; every measured number is an ``uncertainties`` number from here on.
+of the critical series (``SeriesRun``), the snapshot run of figure 1
+(``Snapshot``) and the runs' statistics.  The fits, findings, models
+(pipeline/models/, hence this module's place below them) and comparisons
+take these records and never reach back into the tables; every measured
+number is an ``uncertainties`` number from here on.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from uncertainties import UFloat
 
-from ..analysis import ordering
-from ..analysis.measured import from_record, measured
-from ..analysis.tables import SYSTEMS, Table, Tables, material
+from . import ordering
+from .measured import from_record, measured
+from .tables import SYSTEMS, Table, TableError, Tables, material
 
 # the I → 0 values of a critical.json entry, and the keys that say how they were fitted
 CRIT_FIELDS = ("phi_crit", "mu_crit", "sxx_syy_crit", "szz_syy_crit",
@@ -39,7 +41,7 @@ class Material:
     a value (``m.mu_crit``) gives a new, independent measured number, as when
     each finding read it for itself: the values' errors do not depend on
     which findings share a material."""
-    entry: dict                     # the critical.json entry as read (the models' input)
+    entry: dict                     # the critical.json entry as read
 
     def __getattr__(self, name):
         if name in CRIT_FIELDS:
@@ -54,6 +56,11 @@ class Material:
     def dispersity(self) -> str:
         return self.entry["dispersity"]
 
+    @property
+    def fit_inertia(self) -> list:
+        """The measured I of the runs its I → 0 lines were fitted to."""
+        return [float(v) for v in self.entry["fit_inertia"]]
+
     def values(self) -> dict:
         """Its values.json block: the I → 0 values and the fit information."""
         out = {k: getattr(self, k) for k in CRIT_FIELDS}
@@ -63,6 +70,15 @@ class Material:
     def mu_eff_at(self, inertia: float) -> UFloat:
         """μ_eff(I) from the small-I line: μ_crit + slope_mu · I."""
         return self.mu_crit + self.slope_mu * inertia
+
+
+@dataclass(frozen=True)
+class SeriesRun:
+    """One run of a critical series (critical_runs.csv): the measured μ(I)."""
+    friction: float
+    inertia: float
+    mu_eff: float
+    mu_eff_err: float
 
 
 @dataclass(frozen=True)
@@ -169,10 +185,9 @@ class Records:
     inertia_runs: InertiaRuns
     friction_runs: list             # [SweepRun]
     systems: dict                   # name -> System
-    critical_series: list           # rows {friction, inertia, mu_eff, mu_eff_err}: μ(I)
+    critical_series: list           # [SeriesRun]: the measured μ(I) of the disordered flow
     runs: dict                      # the runs' statistics (values.json "runs")
     snapshot: Snapshot
-    critical: dict = field(repr=False, default=None)   # critical.json (the models' input)
 
     def material(self, friction: float):
         """The material of a contact friction, or None."""
@@ -191,10 +206,10 @@ def order_states(table) -> list:
 
 
 def critical_series(table: Table) -> list:
-    """Rows of critical_runs.csv (friction, inertia, mu_eff, mu_eff_err): the
-    measured μ(I) of the disordered flow, so without the runs whose Q6
-    history is ordered or near the cut (ordering.py), as in the critical fits."""
-    return [{"friction": f, "inertia": i, "mu_eff": m, "mu_eff_err": e}
+    """The runs of critical_runs.csv as SeriesRun: the measured μ(I) of the
+    disordered flow, so without the runs whose Q6 history is ordered or near
+    the cut (ordering.py), as in the critical fits."""
+    return [SeriesRun(float(f), float(i), float(m), float(e))
             for f, i, m, e, s in zip(table.get("friction"), table.get("inertia"),
                                      table.get("mu_eff"), table.err("mu_eff"), order_states(table))
             if ordering.is_trusted_disordered(s)]
@@ -290,6 +305,13 @@ def _history(table):
     return LayerHistory(*(table.get(k) for k in ("strain", "layer", "phi", "shear_rate_ratio")))
 
 
+def _material(critical: dict, friction) -> Material:
+    entry = material(critical, friction)
+    if entry is None:
+        raise TableError(f"critical.json has no material with friction {float(friction):g}")
+    return Material(entry)
+
+
 def _system(tables: Tables, name: str) -> System:
     row = tables.system(name)
     crit = tables.critical
@@ -300,8 +322,8 @@ def _system(tables: Tables, name: str) -> System:
                   transient=float(row["transient"]), strain=float(row["strain"]),
                   mu_eff=measured(row["mu_eff"], row["mu_eff_err"]),
                   phi=measured(row["phi"], row["phi_err"]),
-                  lower=Material(material(crit, row["friction"])),
-                  upper=Material(material(crit, row["friction_upper"])),
+                  lower=_material(crit, row["friction"]),
+                  upper=_material(crit, row["friction_upper"]),
                   profile=_profile(tables.profiles[name]),
                   history=_history((tables.layer_histories or {}).get(name)))
 
@@ -317,4 +339,4 @@ def read_records(tables: Tables) -> Records:
                    systems={s: _system(tables, s) for s in SYSTEMS},
                    critical_series=critical_series(tables.critical_runs),
                    runs=run_statistics(tables),
-                   snapshot=snapshot(tables.snapshot, tables.snapshot_meta), critical=crit)
+                   snapshot=snapshot(tables.snapshot, tables.snapshot_meta))
