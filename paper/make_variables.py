@@ -135,37 +135,35 @@ SCALARS = {  # macro -> key path in values.json
     "CmpCountTested": "paper_comparison/n_tested",
     "CmpCountConsistent": "paper_comparison/n_consistent",
 }
-# per system s: macro + s -> path below systems/s
-SYSTEM_FIELDS = {
-    "MuEff": "mu_eff", "KLo": "k_lo", "KUp": "k_up", "ALo": "A_lo", "AUp": "A_up",
-    "ALoOverAUp": "A_lo_over_A_up", "CLo": "C_lo", "CUp": "C_up", "ShapeLo": "shape_lo",
-    "ShapeUp": "shape_up", "RTwoLo": "r2_lo", "RTwoUp": "r2_up", "ChiTwoRedLo": "chi2red_lo",
-    "ChiTwoRedUp": "chi2red_up", "Ly": "Ly", "Interface": "interface", "Inertia": "inertia",
-    "MuEffMinusMuCritLower": "mu_eff_minus_mu_crit_lower",
-    "MuEffMinusMuCritUpper": "mu_eff_minus_mu_crit_upper",
-    "ShapeVerdictLo": "shape_verdict_lo", "ShapeVerdictUp": "shape_verdict_up",
-    "BothShear": "both_materials_shear", "SteadyVerdict": "steadiness/verdict",
-    "LocalStrainUpper": "steadiness/upper/local_strain/mean",
-    "PhiScaleUpper": "layer_errors/upper/phi/scale",
-    "PhiChiTwoBlockUpper": "layer_errors/upper/phi/chi2red_block",
-}
-# per system s: macro + s -> path below model
-MODEL_FIELDS = {
-    "ModelMuEff": "prediction/mu_eff", "ModelMuEffCalibA": "prediction_calib_A/mu_eff",
-    "ModelKLo": "prediction/k_lo",
-    "ModelKUp": "prediction/k_up", "ModelALoOverAUp": "prediction/A_lo_over_A_up",
-    "ModelLeverMuEff": "lever_rule_mu_eff", "ModelWindowUpper": "mu_eff_window/upper",
-    "StrainFractionLower": "strain_fraction_lower",
-}
-# per system s: macro + s -> path below fluidity_model/systems/s (A calibrated on A)
-FLUIDITY_FIELDS = {
-    "FluidityMuEff": "prediction_calib_A/mu_eff", "FluidityKLo": "prediction_calib_A/k_lo",
-    "FluidityKUp": "prediction_calib_A/k_up", "FluidityALoOverAUp": "prediction_calib_A/A_lo_over_A_up",
-    "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
-    "FluidityMuEffAll": "prediction_calib_all/mu_eff",
-    "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
-    "FluidityLeverMuEff": "lever_rule_mu_eff",
-    "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper",
+# per system s: {the node of s: {macro (+ s): key path below that node}}
+PER_SYSTEM = {
+    "systems": {
+        "MuEff": "mu_eff", "KLo": "k_lo", "KUp": "k_up", "ALo": "A_lo", "AUp": "A_up",
+        "ALoOverAUp": "A_lo_over_A_up", "CLo": "C_lo", "CUp": "C_up", "ShapeLo": "shape_lo",
+        "ShapeUp": "shape_up", "RTwoLo": "r2_lo", "RTwoUp": "r2_up", "ChiTwoRedLo": "chi2red_lo",
+        "ChiTwoRedUp": "chi2red_up", "Ly": "Ly", "Interface": "interface", "Inertia": "inertia",
+        "MuEffMinusMuCritLower": "mu_eff_minus_mu_crit_lower",
+        "MuEffMinusMuCritUpper": "mu_eff_minus_mu_crit_upper",
+        "ShapeVerdictLo": "shape_verdict_lo", "ShapeVerdictUp": "shape_verdict_up",
+        "BothShear": "both_materials_shear", "SteadyVerdict": "steadiness/verdict",
+        "LocalStrainUpper": "steadiness/upper/local_strain/mean",
+        "PhiScaleUpper": "layer_errors/upper/phi/scale",
+        "PhiChiTwoBlockUpper": "layer_errors/upper/phi/chi2red_block"},
+    "model/systems": {
+        "ModelMuEff": "prediction/mu_eff", "ModelMuEffCalibA": "prediction_calib_A/mu_eff",
+        "ModelKLo": "prediction/k_lo", "ModelKUp": "prediction/k_up",
+        "ModelALoOverAUp": "prediction/A_lo_over_A_up", "ModelLeverMuEff": "lever_rule_mu_eff",
+        "ModelWindowUpper": "mu_eff_window/upper", "StrainFractionLower": "strain_fraction_lower"},
+    # the fluidity model, A calibrated on A unless _all
+    "fluidity_model/systems": {
+        "FluidityMuEff": "prediction_calib_A/mu_eff", "FluidityKLo": "prediction_calib_A/k_lo",
+        "FluidityKUp": "prediction_calib_A/k_up",
+        "FluidityALoOverAUp": "prediction_calib_A/A_lo_over_A_up",
+        "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
+        "FluidityMuEffAll": "prediction_calib_all/mu_eff",
+        "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
+        "FluidityLeverMuEff": "lever_rule_mu_eff",
+        "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper"},
 }
 # per system s: macro + s -> path below model_comparison/systems/s/models
 COMPARISON_FIELDS = {
@@ -196,14 +194,10 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
     for name, path in SCALARS.items():
         out.add(name, value_tex(at(values, *path.split("/"))))
     for s in at(values, "systems"):
-        for name, key in SYSTEM_FIELDS.items():
-            out.add(name + s, value_tex(at(values, "systems", s, *key.split("/"))))
-        model = at(values, "model", "systems", s)
-        for name, path in MODEL_FIELDS.items():
-            out.add(name + s, value_tex(at(model, *path.split("/"))))
-        flu = at(values, "fluidity_model", "systems", s)
-        for name, path in FLUIDITY_FIELDS.items():
-            out.add(name + s, value_tex(at(flu, *path.split("/"))))
+        for where, fields in PER_SYSTEM.items():
+            node = at(values, *where.split("/"), s)
+            for name, path in fields.items():
+                out.add(name + s, value_tex(at(node, *path.split("/"))))
         dep = at(values, "fluidity_model", "inertia_dependence", "mu_eff", s) or {}
         for name, key in (("FluidityMuEffProfile", "profile"), ("FluidityMuEffPaper", "paper"),
                           ("FluidityMuEffLimit", "limit")):
