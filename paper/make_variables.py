@@ -195,9 +195,8 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         out.add(name, value_tex(at(values, *path.split("/"))))
     for s in at(values, "systems"):
         for where, fields in PER_SYSTEM.items():
-            node = at(values, *where.split("/"), s)
-            for name, path in fields.items():
-                out.add(name + s, value_tex(at(node, *path.split("/"))))
+            for name, path in fields.items():     # the whole path, so that a KeyError names it
+                out.add(name + s, value_tex(at(values, *where.split("/"), s, *path.split("/"))))
         dep = at(values, "fluidity_model", "inertia_dependence", "mu_eff", s) or {}
         for name, key in (("FluidityMuEffProfile", "profile"), ("FluidityMuEffPaper", "paper"),
                           ("FluidityMuEffLimit", "limit")):
