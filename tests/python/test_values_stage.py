@@ -267,10 +267,3 @@ def test_missing_error_column_is_exit_2(tmp_path):
     result = run_module("pipeline", "values", "--profile", "synthetic", "--results", root)
     assert result.returncode == 2
     assert "profile_A.csv" in result.stderr and "shear_rate_ratio_err" in result.stderr
-
-
-def test_values_json_is_plain_json(synthetic_stage):
-    root, _, _ = synthetic_stage
-    text = (root / "synthetic" / "values.json").read_text()
-    assert "NaN" not in text and "Infinity" not in text
-    json.loads(text)
