@@ -40,7 +40,6 @@ from typing import Any
 from jsonschema import ValidationError
 
 from figures import FIGURES
-from pipeline.analysis.ordering import NEIGHBOUR_FACTOR, ORDERED_Q6
 from pipeline.values import schema as values_schema
 from pipeline.values.paper_comparison import PAPER_FIELDS, load_paper_numbers
 
@@ -136,37 +135,35 @@ SCALARS = {  # macro -> key path in values.json
     "CmpCountTested": "paper_comparison/n_tested",
     "CmpCountConsistent": "paper_comparison/n_consistent",
 }
-# per system s: macro + s -> path below systems/s
-SYSTEM_FIELDS = {
-    "MuEff": "mu_eff", "KLo": "k_lo", "KUp": "k_up", "ALo": "A_lo", "AUp": "A_up",
-    "ALoOverAUp": "A_lo_over_A_up", "CLo": "C_lo", "CUp": "C_up", "ShapeLo": "shape_lo",
-    "ShapeUp": "shape_up", "RTwoLo": "r2_lo", "RTwoUp": "r2_up", "ChiTwoRedLo": "chi2red_lo",
-    "ChiTwoRedUp": "chi2red_up", "Ly": "Ly", "Interface": "interface", "Inertia": "inertia",
-    "MuEffMinusMuCritLower": "mu_eff_minus_mu_crit_lower",
-    "MuEffMinusMuCritUpper": "mu_eff_minus_mu_crit_upper",
-    "ShapeVerdictLo": "shape_verdict_lo", "ShapeVerdictUp": "shape_verdict_up",
-    "BothShear": "both_materials_shear", "SteadyVerdict": "steadiness/verdict",
-    "LocalStrainUpper": "steadiness/upper/local_strain/mean",
-    "PhiScaleUpper": "layer_errors/upper/phi/scale",
-    "PhiChiTwoBlockUpper": "layer_errors/upper/phi/chi2red_block",
-}
-# per system s: macro + s -> path below model
-MODEL_FIELDS = {
-    "ModelMuEff": "prediction/mu_eff", "ModelMuEffCalibA": "prediction_calib_A/mu_eff",
-    "ModelKLo": "prediction/k_lo",
-    "ModelKUp": "prediction/k_up", "ModelALoOverAUp": "prediction/A_lo_over_A_up",
-    "ModelLeverMuEff": "lever_rule_mu_eff", "ModelWindowUpper": "mu_eff_window/upper",
-    "StrainFractionLower": "strain_fraction_lower",
-}
-# per system s: macro + s -> path below fluidity_model/systems/s (A calibrated on A)
-FLUIDITY_FIELDS = {
-    "FluidityMuEff": "prediction_calib_A/mu_eff", "FluidityKLo": "prediction_calib_A/k_lo",
-    "FluidityKUp": "prediction_calib_A/k_up", "FluidityALoOverAUp": "prediction_calib_A/A_lo_over_A_up",
-    "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
-    "FluidityMuEffAll": "prediction_calib_all/mu_eff",
-    "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
-    "FluidityLeverMuEff": "lever_rule_mu_eff",
-    "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper",
+# per system s: {the node of s: {macro (+ s): key path below that node}}
+PER_SYSTEM = {
+    "systems": {
+        "MuEff": "mu_eff", "KLo": "k_lo", "KUp": "k_up", "ALo": "A_lo", "AUp": "A_up",
+        "ALoOverAUp": "A_lo_over_A_up", "CLo": "C_lo", "CUp": "C_up", "ShapeLo": "shape_lo",
+        "ShapeUp": "shape_up", "RTwoLo": "r2_lo", "RTwoUp": "r2_up", "ChiTwoRedLo": "chi2red_lo",
+        "ChiTwoRedUp": "chi2red_up", "Ly": "Ly", "Interface": "interface", "Inertia": "inertia",
+        "MuEffMinusMuCritLower": "mu_eff_minus_mu_crit_lower",
+        "MuEffMinusMuCritUpper": "mu_eff_minus_mu_crit_upper",
+        "ShapeVerdictLo": "shape_verdict_lo", "ShapeVerdictUp": "shape_verdict_up",
+        "BothShear": "both_materials_shear", "SteadyVerdict": "steadiness/verdict",
+        "LocalStrainUpper": "steadiness/upper/local_strain/mean",
+        "PhiScaleUpper": "layer_errors/upper/phi/scale",
+        "PhiChiTwoBlockUpper": "layer_errors/upper/phi/chi2red_block"},
+    "model/systems": {
+        "ModelMuEff": "prediction/mu_eff", "ModelMuEffCalibA": "prediction_calib_A/mu_eff",
+        "ModelKLo": "prediction/k_lo", "ModelKUp": "prediction/k_up",
+        "ModelALoOverAUp": "prediction/A_lo_over_A_up", "ModelLeverMuEff": "lever_rule_mu_eff",
+        "ModelWindowUpper": "mu_eff_window/upper", "StrainFractionLower": "strain_fraction_lower"},
+    # the fluidity model, A calibrated on A unless _all
+    "fluidity_model/systems": {
+        "FluidityMuEff": "prediction_calib_A/mu_eff", "FluidityKLo": "prediction_calib_A/k_lo",
+        "FluidityKUp": "prediction_calib_A/k_up",
+        "FluidityALoOverAUp": "prediction_calib_A/A_lo_over_A_up",
+        "FluidityProfileChiTwo": "prediction_calib_A/profile_chi2",
+        "FluidityMuEffAll": "prediction_calib_all/mu_eff",
+        "FluidityInertiaMiddleLower": "prediction_calib_A/inertia_middle_lower",
+        "FluidityLeverMuEff": "lever_rule_mu_eff",
+        "FluidityInertiaMiddleUpper": "prediction_calib_A/inertia_middle_upper"},
 }
 # per system s: macro + s -> path below model_comparison/systems/s/models
 COMPARISON_FIELDS = {
@@ -197,14 +194,9 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
     for name, path in SCALARS.items():
         out.add(name, value_tex(at(values, *path.split("/"))))
     for s in at(values, "systems"):
-        for name, key in SYSTEM_FIELDS.items():
-            out.add(name + s, value_tex(at(values, "systems", s, *key.split("/"))))
-        model = at(values, "model", "systems", s)
-        for name, path in MODEL_FIELDS.items():
-            out.add(name + s, value_tex(at(model, *path.split("/"))))
-        flu = at(values, "fluidity_model", "systems", s)
-        for name, path in FLUIDITY_FIELDS.items():
-            out.add(name + s, value_tex(at(flu, *path.split("/"))))
+        for where, fields in PER_SYSTEM.items():
+            for name, path in fields.items():     # the whole path, so that a KeyError names it
+                out.add(name + s, value_tex(at(values, *where.split("/"), s, *path.split("/"))))
         dep = at(values, "fluidity_model", "inertia_dependence", "mu_eff", s) or {}
         for name, key in (("FluidityMuEffProfile", "profile"), ("FluidityMuEffPaper", "paper"),
                           ("FluidityMuEffLimit", "limit")):
@@ -225,17 +217,17 @@ def variables_tex(values: dict, comparison_rows: dict) -> str:
         for model, word in (("linear_calib_A", "Linear"), ("fluidity_calib_A", "Fluidity")):
             score = at(cmp_, "score_calib_A", model).get(s) or {}
             out.add("SumPullTwo" + word + s, value_tex(score.get("sum_pull2"), 2))
-    config = at(values, "runs", "config_values")
+    config, span = at(values, "runs", "config_values"), at(values, "runs", "config_span")
     for key in CONFIG_MACROS:
         vals = config.get(key, [])
         if not vals:
             body = NA
         elif len(vals) == 1:
             body = value_tex(vals[0])
-        elif all(isinstance(v, str) for v in vals):
-            body = ", ".join(vals)
+        elif key in span:
+            body = math_or_text(fmt_value(span[key]["min"]) + r"\ldots " + fmt_value(span[key]["max"]))
         else:
-            body = math_or_text(fmt_value(min(vals)) + r"\ldots " + fmt_value(max(vals)))
+            body = ", ".join(latex_escape(str(v)) for v in vals)
         out.add(macro_name(key.split("."), prefix="Cfg"), body)
     for key, row in comparison_rows.items():
         base = macro_name((key,), prefix="Cmp")
@@ -416,11 +408,11 @@ def provenance(profile: str, values: dict) -> str:
         "RunMaxOverlap": value_tex(runs["max_overlap"], 2),
         "RunMeanSweeps": value_tex(runs["mean_sweeps"]),
         "RunSimulatorVersions": latex_escape(runs["simulator_version"]),
-        "RunOrderedCount": str(len(runs["ordered_runs"])),
-        "RunOrderedQSix": fmt_value(ORDERED_Q6),
-        "RunOrderedSystemsCount": str(sum(r.startswith("systems/") for r in runs["ordered_runs"])),
-        "RunBondFactor": fmt_value(NEIGHBOUR_FACTOR),
-        "RunNearCutCount": str(len(runs["near_cut_runs"])),
+        "RunOrderedCount": str(runs["n_ordered"]),
+        "RunOrderedQSix": fmt_value(runs["ordered_q6"]),
+        "RunOrderedSystemsCount": str(runs["n_ordered_systems"]),
+        "RunBondFactor": fmt_value(runs["bond_factor"]),
+        "RunNearCutCount": str(runs["n_near_cut"]),
         "RunNearCutList": (", ".join(rf"\texttt{{{latex_escape(r['run'])}}} ($Q_6={fmt_value(r['q6_max'], 2)}$)"
                                      for r in runs["near_cut_runs"]) or "none"),
         "ValuesOrigin": (r"values.json from the tables in \texttt{" + latex_escape(at(values, "tables"))
