@@ -17,6 +17,10 @@ import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+import numpy as np  # noqa: E402
+
+from pipeline.analysis.measured import measured  # noqa: E402
+from pipeline.analysis.records import Material, Profile, System  # noqa: E402
 from pipeline.models import nonlocal_model  # noqa: E402
 from pipeline.values.paper_comparison import load_paper_numbers  # noqa: E402
 
@@ -25,15 +29,19 @@ GEOMETRY = {"A": (0.1, 0.2, 0.5), "B": (0.1, 0.2, 0.7), "C": (0.1, 0.5, 0.5)}
 
 
 def paper_inputs(numbers, Ly, mu_crit_err):
-    """critical.json and systems of the model from the paper's quoted numbers (no profiles)."""
+    """The systems' records from the paper's quoted numbers (no profiles, no fits)."""
     frictions = sorted({f for f_lo, f_up, _ in GEOMETRY.values() for f in (f_lo, f_up)})
-    critical = {"materials": {f"{f:g}": {"friction": f, "mu_crit": {
-        "mean": numbers[f"mu_crit_{f:g}"]["value"], "err": mu_crit_err}} for f in frictions}}
-    systems = {name: {"friction_lower": f_lo, "friction_upper": f_up, "interface": frac, "Ly": Ly,
-                      "mu_eff": {"mean": numbers[f"mu_eff_{name}"]["value"],
-                                 "err": numbers[f"mu_eff_{name}"]["err"]}}
-               for name, (f_lo, f_up, frac) in GEOMETRY.items()}
-    return critical, systems
+    materials = {f: Material({"friction": f, "mu_crit": {"mean": numbers[f"mu_crit_{f:g}"]["value"],
+                                                          "err": mu_crit_err}}) for f in frictions}
+    none = np.zeros(0)
+    no_profile = Profile(none, none, none, none, none, none)
+    return {name: System(name, f_lo, f_up, frac, inertia=np.nan, Lx=Ly, Ly=Ly, Lz=Ly,
+                         transient=0.0, strain=0.0,
+                         mu_eff=measured(numbers[f"mu_eff_{name}"]["value"],
+                                         numbers[f"mu_eff_{name}"]["err"]),
+                         phi=measured(np.nan), lower=materials[f_lo], upper=materials[f_up],
+                         profile=no_profile)
+            for name, (f_lo, f_up, frac) in GEOMETRY.items()}
 
 
 def cell(rec, digits=4):
@@ -68,8 +76,8 @@ def main(argv=None):
     ap.add_argument("--Ly", type=float, default=32.7, help="box height in grain radii (assumed)")
     ap.add_argument("--mu-crit-err", type=float, default=0.002, help="error of every mu_crit (assumed)")
     args = ap.parse_args(argv)
-    critical, systems = paper_inputs(load_paper_numbers(), args.Ly, args.mu_crit_err)
-    print(table(nonlocal_model.predict(critical, systems, n_samples=args.samples), args.Ly), end="")
+    systems = paper_inputs(load_paper_numbers(), args.Ly, args.mu_crit_err)
+    print(table(nonlocal_model.predict(systems, n_samples=args.samples), args.Ly), end="")
     return 0
 
 
