@@ -33,6 +33,7 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -126,6 +127,54 @@ bool side_by_side(Work work, double (&result)[2]) {
     return pinned[0] && pinned[1];
 }
 
+// Nanoseconds for one cache line to go from processor 0 to processor 1 and
+// back (two pinned threads bouncing an atomic counter; the median of five
+// measurements of 100000 round trips), or a negative number if the threads
+// could not be pinned. The two threads of a solve meet at a barrier twice a
+// sweep and share the grains at their strips' borders, so this latency, which
+// the host sets by where it places the two virtual processors, bounds how
+// well they can work together; two independent runs side by side do not see it.
+double cache_line_round_trip_ns() {
+    if (std::thread::hardware_concurrency() < 2) return -1.0;
+    auto pin = [](int cpu) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(cpu, &set);
+        return pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+    };
+    constexpr int kTrips = 100000;
+    std::vector<double> trials;
+    bool pinned = true;
+    for (int trial = 0; trial < 5; ++trial) {
+        alignas(64) std::atomic<int> flag{0};
+        std::thread partner([&] {
+            pinned = pin(1) && pinned;
+            for (int i = 0; i < kTrips; ++i) {
+                while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
+                }
+                flag.store(2 * i + 2, std::memory_order_release);
+            }
+        });
+        pinned = pin(0) && pinned;
+        const auto t0 = Clock::now();
+        for (int i = 0; i < kTrips; ++i) {
+            flag.store(2 * i + 1, std::memory_order_release);
+            while (flag.load(std::memory_order_acquire) != 2 * i + 2) {
+            }
+        }
+        trials.push_back(1e9 * std::chrono::duration<double>(Clock::now() - t0).count() / kTrips);
+        partner.join();
+    }
+    // Unpin this thread again (the runs after choose their own processors).
+    cpu_set_t all;
+    CPU_ZERO(&all);
+    for (unsigned cpu = 0; cpu < std::thread::hardware_concurrency(); ++cpu) CPU_SET(cpu, &all);
+    pthread_setaffinity_np(pthread_self(), sizeof(all), &all);
+    if (!pinned) return -1.0;
+    std::sort(trials.begin(), trials.end());
+    return trials[trials.size() / 2];
+}
+
 // The default numerics on one thread, pinned to each of the first two
 // processors, run side by side: wall seconds per unit strain of each.
 std::string core_balance(const std::string& text, const Grains& grains, const ShearedCell& cell,
@@ -157,32 +206,50 @@ std::string whole_run(double strain) {
         "[grains]\ncount = 2000\nradius_min = 1.0\nradius_max = 1.3\nseed = 1\n"
         "[contact]\nfriction = 0.2\n[drive]\npressure = 1.0\ninertia = 5e-3\nstrain = " +
         std::to_string(strain) + "\ntransient = 0\n";
-    auto run_once = [&](int threads) {
+    // The wall time of the whole run; `preparation` gets that of its first
+    // stage (the compression), where the contact network is still forming.
+    auto run_once = [&](int threads, double* preparation = nullptr) {
         Simulation sim(parse_config(text, "benchmark", {"numerics.threads=" + std::to_string(threads)}));
         const auto t0 = Clock::now();
+        while (sim.phase() == Simulation::Phase::Preparation) sim.advance();
+        if (preparation) *preparation += std::chrono::duration<double>(Clock::now() - t0).count();
         while (sim.phase() != Simulation::Phase::Done) sim.advance();
         return std::chrono::duration<double>(Clock::now() - t0).count();
     };
-    double one = 0.0, two = 0.0;
+    const double trip_before = cache_line_round_trip_ns();
+    double one = 0.0, two = 0.0, one_preparation = 0.0, two_preparation = 0.0;
     for (int round = 0; round < 2; ++round) {
         std::fprintf(stderr, "bench: whole run, round %d ...\n", round + 1);
-        one += run_once(1) / 2.0;
-        two += run_once(2) / 2.0;
+        one += run_once(1, &one_preparation) / 2.0;
+        two += run_once(2, &two_preparation) / 2.0;
     }
+    one_preparation /= 2.0;
+    two_preparation /= 2.0;
     double side[2] = {0.0, 0.0};
     const bool pinned = side_by_side([&] { return run_once(1); }, side);
-    char line[600];
+    const double trip_after = cache_line_round_trip_ns();
+    char line[1000];
     const double speedup = one / two;
     int at = std::snprintf(line, sizeof line,
                            "whole run (N = 2000, mu = 0.2, I = 5e-3, preparation and a strain of "
                            "%.2g, default numerics): 1 thread %.2f s, 2 threads %.2f s (mean of "
-                           "two, alternating): %.2fx (target >= 1.5x: %s)",
-                           strain, one, two, speedup, speedup >= 1.5 ? "met" : "not met");
+                           "two, alternating): %.2fx (target >= 1.5x: %s); of which the "
+                           "preparation %.2f s and %.2f s (%.2fx), the shear %.2f s and %.2f s "
+                           "(%.2fx)",
+                           strain, one, two, speedup, speedup >= 1.5 ? "met" : "not met",
+                           one_preparation, two_preparation, one_preparation / two_preparation,
+                           one - one_preparation, two - two_preparation,
+                           (one - one_preparation) / (two - two_preparation));
     if (pinned)
+        at += std::snprintf(line + at, sizeof line - at,
+                            "; one thread on each processor side by side: %.2f s and %.2f s, "
+                            "so this host allows at most %.2fx now",
+                            side[0], side[1], one * (1.0 / side[0] + 1.0 / side[1]));
+    if (trip_before > 0.0 && trip_after > 0.0)
         std::snprintf(line + at, sizeof line - at,
-                      "; one thread on each processor side by side: %.2f s and %.2f s, so this "
-                      "host allows at most %.2fx now\n",
-                      side[0], side[1], one * (1.0 / side[0] + 1.0 / side[1]));
+                      "; a cache line from processor 0 to 1 and back: %.0f ns before, %.0f ns "
+                      "after\n",
+                      trip_before, trip_after);
     else
         std::snprintf(line + at, sizeof line - at, "\n");
     return line;
@@ -297,6 +364,13 @@ int run(int argc, char** argv) {
         if (!rest.empty()) candidate_overrides.push_back(rest);
     }
 
+    // GRANULAR_BENCH_WHOLE_RUN=only runs the whole run alone (a minute).
+    const char* whole_env = std::getenv("GRANULAR_BENCH_WHOLE_RUN");
+    if (whole_env && std::string(whole_env) == "only") {
+        std::printf("%s", whole_run(0.5).c_str());
+        return 0;
+    }
+
     std::string balance;  // printed after the table
     std::printf("| N | numerics | threads | updates/s | updates/s per core | updates per "
                 "CPU s | sweeps/step | rows/step | strips | rows in partial blocks | list rebuilds/step | "
@@ -351,7 +425,6 @@ int run(int argc, char** argv) {
     }
     if (!balance.empty()) std::printf("\n%s", balance.c_str());
     // GRANULAR_BENCH_WHOLE_RUN=0 leaves the whole run out.
-    const char* whole_env = std::getenv("GRANULAR_BENCH_WHOLE_RUN");
     if (!whole_env || std::string(whole_env) != "0") std::printf("\n%s", whole_run(0.5).c_str());
     // GRANULAR_BENCH_QUASI_STATIC=0 leaves the quasi-static section out.
     const char* quasi_env = std::getenv("GRANULAR_BENCH_QUASI_STATIC");
