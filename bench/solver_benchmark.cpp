@@ -197,10 +197,14 @@ std::string core_balance(const std::string& text, const Grains& grains, const Sh
 // A whole run as a user starts it (preparation included, the default
 // numerics): N = 2000, mu = 0.2, I = 5e-3, to a strain of `strain`, on one
 // and on two threads, alternating (1, 2, 1, 2: the host drifts), and then
-// on one thread pinned to each processor side by side. The last gives the
-// ceiling of any split of the work on this host at this moment: two
-// threads can do no better than the two processors' summed throughput when
-// both are busy, T1 (1/T_p0 + 1/T_p1) times one thread's speed.
+// on one thread pinned to each processor side by side: whether the two
+// processors slow each other when both are busy, as T1 (1/T_p0 + 1/T_p1),
+// their summed throughput in units of one thread's. It is not a bound on
+// the two threads of one run: those share one working set where two runs
+// have two (1.78x on two threads beside 1.40x side by side, 2026-12-22),
+// but they pass cache lines to each other, which two runs never do; the
+// round trip of a line between the processors, before and after, shows
+// how dear that is at the time.
 std::string whole_run(double strain) {
     const std::string text =
         "[grains]\ncount = 2000\nradius_min = 1.0\nradius_max = 1.3\nseed = 1\n"
@@ -242,8 +246,8 @@ std::string whole_run(double strain) {
                            (one - one_preparation) / (two - two_preparation));
     if (pinned)
         at += std::snprintf(line + at, sizeof line - at,
-                            "; one thread on each processor side by side: %.2f s and %.2f s, "
-                            "so this host allows at most %.2fx now",
+                            "; two independent runs, one thread on each processor side by "
+                            "side: %.2f s and %.2f s, together %.2fx one thread's throughput",
                             side[0], side[1], one * (1.0 / side[0] + 1.0 / side[1]));
     if (trip_before > 0.0 && trip_after > 0.0)
         std::snprintf(line + at, sizeof line - at,
