@@ -83,6 +83,8 @@ add_executable(granular-convergence bench/convergence_study.cpp)
 target_link_libraries(granular-convergence PRIVATE granular granular_warnings)
 add_executable(granular-stall-trace bench/stall_trace.cpp)
 target_link_libraries(granular-stall-trace PRIVATE granular granular_warnings)
+add_executable(granular-factorisation-cost bench/factorisation_cost.cpp)
+target_link_libraries(granular-factorisation-cost PRIVATE granular granular_warnings)
 
 option(GRANULAR_TESTS "Build the GoogleTest suite" ON)
 if(GRANULAR_TESTS)
