@@ -368,10 +368,18 @@ int run(int argc, char** argv) {
         if (!rest.empty()) candidate_overrides.push_back(rest);
     }
 
-    // GRANULAR_BENCH_WHOLE_RUN=only runs the whole run alone (a minute).
+    // GRANULAR_BENCH_WHOLE_RUN=only runs the whole run alone (a minute),
+    // GRANULAR_BENCH_QUASI_STATIC=only the quasi-static targets alone.
     const char* whole_env = std::getenv("GRANULAR_BENCH_WHOLE_RUN");
     if (whole_env && std::string(whole_env) == "only") {
         std::printf("%s", whole_run(0.5).c_str());
+        return 0;
+    }
+    const char* quasi_env = std::getenv("GRANULAR_BENCH_QUASI_STATIC");
+    const char* qs_steps = std::getenv("GRANULAR_BENCH_QUASI_STATIC_STEPS");
+    const int quasi_static_steps = qs_steps ? std::atoi(qs_steps) : 400;
+    if (quasi_env && std::string(quasi_env) == "only") {
+        std::printf("%s", quasi_static_targets(quasi_static_steps).c_str());
         return 0;
     }
 
@@ -431,10 +439,7 @@ int run(int argc, char** argv) {
     // GRANULAR_BENCH_WHOLE_RUN=0 leaves the whole run out.
     if (!whole_env || std::string(whole_env) != "0") std::printf("\n%s", whole_run(0.5).c_str());
     // GRANULAR_BENCH_QUASI_STATIC=0 leaves the quasi-static section out.
-    const char* quasi_env = std::getenv("GRANULAR_BENCH_QUASI_STATIC");
-    if (!quasi_env || std::string(quasi_env) != "0") {
-        const char* qs_steps = std::getenv("GRANULAR_BENCH_QUASI_STATIC_STEPS");
-        std::printf("\n%s", quasi_static_targets(qs_steps ? std::atoi(qs_steps) : 400).c_str());
-    }
+    if (!quasi_env || std::string(quasi_env) != "0")
+        std::printf("\n%s", quasi_static_targets(quasi_static_steps).c_str());
     return 0;
 }
