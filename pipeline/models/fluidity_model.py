@@ -39,7 +39,6 @@ Contents
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,7 +47,6 @@ from scipy import optimize
 from ..analysis.extrapolate import fit_line
 from ..analysis.measured import absent, chi2, jsonable
 from ..analysis.profile_fits import FitError, fit_system
-from ..run.profile import PROFILE_DIR
 from . import cell, finite_volume, nonlocal_model
 from .cell import DEFAULT_SEED, DIAMETER, mc_stat
 
@@ -74,8 +72,6 @@ NEWTON_MAX_STEPS = 60
 CONTINUATION_STEPS = 12                 # geometric ramp of I_glob when Newton fails from the linear guess
 LIMIT_INERTIA_FACTOR = 1e-6             # "I_glob -> 0": this fraction of the profile's I_glob
 CLOSURES = ("unified", "kamrin_koval")
-# where the paper's I_glob is written down: the paper profile's systems set
-PAPER_PROFILE = PROFILE_DIR / "paper.toml"
 QUANTITIES = ("mu_eff", "k_lo", "k_up", "A_lo_over_A_up")
 
 
@@ -436,12 +432,6 @@ def calibrate_A_global(systems, rheo, closure="unified"):
 # predict(): the systems' records and fits -> JSON-ready dict
 # ---------------------------------------------------------------------------
 
-def read_paper_inertia(path=PAPER_PROFILE):
-    """I_glob of the paper's systems, as written in the paper profile."""
-    with open(path, "rb") as fh:
-        return float(tomllib.load(fh)["sets"]["systems"]["inertia"])
-
-
 def _series_points(series, friction):
     """(I, mu, err) of the critical series of one friction (``SeriesRun`` records)."""
     return [(r.inertia, r.mu_eff, r.mu_eff_err) for r in series
@@ -738,8 +728,8 @@ def _system_entry(s, rheo, rheo_samples, calibrations):
     return entry
 
 
-def predict(systems, fits, rate_errors, series, calibrate_on="A", n_samples=DEFAULT_SAMPLES,
-            seed=DEFAULT_SEED, paper_inertia=None):
+def predict(systems, fits, rate_errors, series, paper_inertia, calibrate_on="A",
+            n_samples=DEFAULT_SAMPLES, seed=DEFAULT_SEED):
     """Fluidity-model predictions for the two-material systems, with Monte-Carlo errors.
 
     ``systems``: {name: ``System``} records (pipeline/analysis/records.py),
@@ -747,8 +737,8 @@ def predict(systems, fits, rate_errors, series, calibrate_on="A", n_samples=DEFA
     ``SystemFit``}; ``rate_errors``: {name: errors of the γ̇(y) layers after the
     layer error model}; ``series``: the ``SeriesRun`` records of the critical
     series (the measured μ(I)).
-    ``paper_inertia``: the paper's I_glob for ``inertia_dependence`` (default:
-    read from the paper profile).  A is calibrated on ``calibrate_on`` alone
+    ``paper_inertia``: the paper's I_glob, one of the I_glob at which the
+    calibrated model is evaluated.  A is calibrated on ``calibrate_on`` alone
     and on all systems jointly.  Data conditions give null entries and a
     note: a measured mu_eff out of the model's reach, a material whose
     critical series gives no increasing mu(I).  The result is plain JSON.
@@ -793,7 +783,7 @@ def predict(systems, fits, rate_errors, series, calibrate_on="A", n_samples=DEFA
     # -- the I -> 0 side: the same A at other I_glob ---------------------------------------
     I_profile = target["inertia"]
     inertias = {"profile": I_profile,
-                "paper": read_paper_inertia() if paper_inertia is None else float(paper_inertia),
+                "paper": float(paper_inertia),
                 "limit": I_profile * LIMIT_INERTIA_FACTOR}
     limits = {"inertia": inertias, "A": A_one if math.isfinite(A_one) else None,
               "mu_eff": _limit_predictions(parsed, rheo, A_one, inertias)}

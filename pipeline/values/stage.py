@@ -25,12 +25,19 @@ from ..analysis.profile_fits import fit_system
 from ..analysis.records import RUN_TABLES, Records, read_records  # noqa: F401  (RUN_TABLES: the tests)
 from ..analysis.tables import load_tables
 from ..models import fluidity_model, nonlocal_model
+from ..run.profile import load_profile
 from . import findings, model_comparison, paper_comparison, profile_checks
 from . import schema as values_schema
 from .figure_numbers import figure_numbers
 
 SCHEMA_FILE = values_schema.SCHEMA_FILE
 DEFAULT_SKIP_LAYERS = 1
+
+
+def paper_inertia() -> float:
+    """The paper's I_glob: the rate of the paper profile's systems, where the
+    run sets write it down (the fluidity model is evaluated there too)."""
+    return float(load_profile("paper").data["sets"]["systems"]["inertia"])
 
 
 def fit_profiles(records: Records, skip_layers: int) -> dict:
@@ -96,7 +103,7 @@ def build_values(records: Records, skip_layers=DEFAULT_SKIP_LAYERS,
     }
     values["model"] = nonlocal_model.predict(records.systems, fits)
     values["fluidity_model"] = fluidity_model.predict(records.systems, fits, rate_errors,
-                                                      records.critical_series)
+                                                      records.critical_series, paper_inertia())
     values = jsonable(values)
     values["model_comparison"] = model_comparison.comparison(values, measured_profiles(records, rate_errors))
     values = jsonable(values)

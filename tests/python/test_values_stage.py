@@ -123,7 +123,7 @@ def test_the_models_see_the_widened_layer_errors(synthetic_stage, monkeypatch):
     profiles = values_stage.measured_profiles(records, widened)
     given = {}
 
-    def fluidity_replayed(systems, fits, rate_errors, series):
+    def fluidity_replayed(systems, fits, rate_errors, series, paper_inertia):
         given.update({s: np.asarray(e).tolist() for s, e in rate_errors.items()})
         return values["fluidity_model"]
     monkeypatch.setattr(values_stage.fluidity_model, "predict", fluidity_replayed)
