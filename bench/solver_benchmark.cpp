@@ -147,8 +147,9 @@ double cache_line_round_trip_ns() {
     bool pinned = true;
     for (int trial = 0; trial < 5; ++trial) {
         alignas(64) std::atomic<int> flag{0};
+        bool partner_pinned = false;  // written by the partner, read after join()
         std::thread partner([&] {
-            pinned = pin(1) && pinned;
+            partner_pinned = pin(1);
             for (int i = 0; i < kTrips; ++i) {
                 while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
                 }
@@ -164,6 +165,7 @@ double cache_line_round_trip_ns() {
         }
         trials.push_back(1e9 * std::chrono::duration<double>(Clock::now() - t0).count() / kTrips);
         partner.join();
+        pinned = pinned && partner_pinned;
     }
     // Unpin this thread again (the runs after choose their own processors).
     cpu_set_t all;
